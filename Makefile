@@ -12,8 +12,10 @@ $(STAMP): pyproject.toml scripts/setup.sh
 
 setup: $(STAMP)
 
+# The main job: the thesis's five-phase delivery with its defaults, replayed in MuJoCo,
+# recorded for Rerun and rendered to video (runs/deliver/, runs/deliver.rrd, .mp4).
 run: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/deliversim
+	MUJOCO_GL=egl $(VENV)/bin/deliversim deliver --validate --rerun runs/deliver.rrd --video runs/deliver.mp4
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check src tests scripts

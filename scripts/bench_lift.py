@@ -42,20 +42,28 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=1.0, help="lift duration (s)")
     args = ap.parse_args()
 
+    # From the automatic guess: the warm-start seeds (deliversim.tasks.seeds) are off here.
+    os.environ["DELIVERSIM_SEEDS"] = "0"
     settings = LiftSettings(weight=args.weight, duration=args.duration)
-    print(f"deliversim lift benchmark: {settings.weight:g} N, {settings.duration:g} s, box ({settings.d1}, "
-          f"{settings.h1}) -> ({settings.d2}, {settings.h2}) m; {args.runs} solves")
-    print(f"casadi {casadi.__version__} (IPOPT, MUMPS), python {platform.python_version()}, "
-          f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
-          f"{os.getloadavg()[0]:.2f}")
+    print(
+        f"deliversim lift benchmark: {settings.weight:g} N, {settings.duration:g} s, box ({settings.d1}, "
+        f"{settings.h1}) -> ({settings.d2}, {settings.h2}) m; {args.runs} solves"
+    )
+    print(
+        f"casadi {casadi.__version__} (IPOPT, MUMPS), python {platform.python_version()}, "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
+        f"{os.getloadavg()[0]:.2f}"
+    )
 
     skel = load_skeleton()
     t = time.perf_counter()
     pb = lift_problem(skel, settings.numerics, False)
     build = time.perf_counter() - t
     lay = pb.layout
-    print(f"build        {build:.2f} s: symbolic NLP {build - pb.build_time:.2f} s + IPOPT set-up (nlpsol) "
-          f"{pb.build_time:.2f} s; {lay.size} variables, {len(pb.lbg)} constraints")
+    print(
+        f"build        {build:.2f} s: symbolic NLP {build - pb.build_time:.2f} s + IPOPT set-up (nlpsol) "
+        f"{pb.build_time:.2f} s; {lay.size} variables, {len(pb.lbg)} constraints"
+    )
     t = time.perf_counter()
     reach_posture(skel, settings.d1, settings.h1, settings.weight / skel.gravity)
     t_posture = time.perf_counter() - t
@@ -73,11 +81,15 @@ def main() -> None:
         ipopt.append(r.wall_time)
         iters.append(r.iterations)
         status.add(r.status)
-        print(f"  run {k + 1}: IPOPT {r.wall_time:.3f} s, {r.iterations} iterations, {r.status}, max violation "
-              f"{r.max_violation:.1e}, objective {r.objective:.6g}; whole call {whole[-1]:.3f} s")
+        print(
+            f"  run {k + 1}: IPOPT {r.wall_time:.3f} s, {r.iterations} iterations, {r.status}, max violation "
+            f"{r.max_violation:.1e}, objective {r.objective:.6g}; whole call {whole[-1]:.3f} s"
+        )
     med = statistics.median(ipopt)
-    print(f"solve (IPOPT)        median {_stats(ipopt)}, {statistics.median(iters):g} iterations "
-          f"({min(iters)}..{max(iters)}), {statistics.median(ipopt) / statistics.median(iters) * 1e3:.1f} ms/iteration")
+    print(
+        f"solve (IPOPT)        median {_stats(ipopt)}, {statistics.median(iters):g} iterations "
+        f"({min(iters)}..{max(iters)}), {statistics.median(ipopt) / statistics.median(iters) * 1e3:.1f} ms/iteration"
+    )
     print(f"solve_lift (whole)   median {_stats(whole)}")
     verdict = "meets" if med < TARGET_S else "MISSES"
     print(f"target: IPOPT solve under {TARGET_S:g} s -> {verdict} it ({med:.3f} s); statuses {sorted(status)}")

@@ -21,7 +21,8 @@ from deliversim.tasks.deliver import MIRROR
 
 @pytest.fixture(scope="module")
 def baseline(skeleton):
-    return solve_carry(skeleton, CarrySettings())
+    """Solved from a neighbouring seed, not its own (tests/test_seeds.py: same optimum as cold)."""
+    return solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
 
 
 def _dense(skel, outcome, n=401):
@@ -143,18 +144,39 @@ def test_mirrored_steps_are_continuous(baseline):
 
 @pytest.fixture(scope="module")
 def trend_cases(skeleton, baseline):
+    """The thesis cases, each solved from a neighbouring seed (its own is excluded)."""
     out = {("80", 1.2): baseline}
-    out[("160", 1.2)] = solve_carry(skeleton, CarrySettings(weight=160.0))
-    out[("80", 1.0)] = solve_carry(skeleton, CarrySettings(speed=1.0))
-    out[("80", 1.4)] = solve_carry(skeleton, CarrySettings(speed=1.4))
+    out[("160", 1.2)] = solve_carry(skeleton, CarrySettings(weight=160.0), exclude_seeds=("carry__160N_1.2",))
+    out[("80", 1.0)] = solve_carry(skeleton, CarrySettings(speed=1.0), exclude_seeds=("carry__80N_1.0",))
+    out[("80", 1.4)] = solve_carry(skeleton, CarrySettings(speed=1.4), exclude_seeds=("carry__80N_1.4",))
     return out
 
 
-@pytest.mark.xfail(strict=False, reason="known open problem (issue 4): the 80 N step converges to a local optimum "
-                   "that swings the elbow ~70 deg per step, so its peak elbow torque exceeds the 160 N step's")
+def test_trend_cases_converge_from_other_seeds(trend_cases):
+    for case, o in trend_cases.items():
+        assert o.result.success and o.result.max_violation <= 1e-6, case
+        assert o.result.start.startswith("seed"), (case, o.result.start)
+        assert f"carry__{case[0]}N_{case[1]}" not in o.result.start
+
+
 def test_trend_heavier_box_larger_elbow_torque(trend_cases):
     heavy, light = (trend_cases[(w, 1.2)].motion.peak_torques()["elbow"] for w in ("160", "80"))
-    assert heavy > light
+    assert heavy > 1.2 * light
+
+
+def test_box_is_carried_level_and_at_its_offset(baseline, skeleton):
+    """The box keeps its orientation (forearm angle) and stays within BOX_BAND of its offset."""
+    from deliversim.tasks.carry import BOX_BAND
+
+    m = baseline.motion
+    forearm = m.q[:, 2:6].sum(axis=1)
+    assert np.ptp(forearm) < 1e-9
+    assert forearm[0] == pytest.approx(baseline.extra["box_angle_rad"], abs=1e-9)
+    pts = m.points()
+    rel = pts["hand"] - pts["pelvis"]
+    d, h = baseline.extra["box_offset_m"]
+    assert np.abs(rel[:, 0] - d).max() <= BOX_BAND + 1e-7
+    assert np.abs(rel[:, 1] - h).max() <= BOX_BAND + 1e-7
 
 
 def test_trend_faster_walking_larger_peak_vertical_grf(trend_cases):
@@ -167,8 +189,14 @@ def test_trend_faster_walking_larger_peak_vertical_grf(trend_cases):
 
 @pytest.mark.parametrize(
     "kw, msg",
-    [({"speed": 0.0}, "speed"), ({"speed": -1.0}, "speed"), ({"speed": 3.0}, "speed"),
-     ({"step_length": 2.0}, "step length"), ({"step_length": 0.05}, "step length"), ({"weight": -5.0}, "weight")],
+    [
+        ({"speed": 0.0}, "speed"),
+        ({"speed": -1.0}, "speed"),
+        ({"speed": 3.0}, "speed"),
+        ({"step_length": 2.0}, "step length"),
+        ({"step_length": 0.05}, "step length"),
+        ({"weight": -5.0}, "weight"),
+    ],
 )
 def test_bad_carry_settings_refused(kw, msg):
     from deliversim.cli_errors import UsageError

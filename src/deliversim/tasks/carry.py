@@ -12,6 +12,10 @@ repeats and the body has advanced by one step length, in positions, velocities a
 contact forces (and in the upper-body accelerations); the next step is the
 mirror image. The box offset from the pelvis point
 (d forward, h up) is a design variable: the hand holds it within BOX_BAND of that offset.
+The box is carried, not swung: it keeps its orientation (the forearm's absolute angle
+phi, a third design variable) for the whole step, exactly, as two hands holding a box do.
+Without this the 2-D model, whose single arm chain has one redundant DOF for a hand
+position, swings the elbow by ~100 deg per step to trade angular momentum with the legs.
 Objective: eq 5.1 (normalised dynamic effort), plus the force regularisation.
 """
 
@@ -42,6 +46,7 @@ from deliversim.tasks.gait import (
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.posture import reach_posture
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
+from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
 
 SPEED_RANGE = (0.3, 2.0)  # m/s; above ~2 m/s people run (walk-run transition)
@@ -66,8 +71,9 @@ def carry_numerics() -> Numerics:
 
     The force regularisation is 1e-2 (1e-4 for the lift): double support leaves the split
     between the feet flatter than in a lift, and IPOPT needed 116 instead of 240-380
-    iterations with it on the baseline step."""
-    return Numerics(n_ctrl=13, n_samples=21, force_regularisation=1e-2, max_iter=1500)
+    iterations with it on the baseline step. The legs are checked against overstretching at
+    the quarter points between samples (deliversim.tasks.problem)."""
+    return Numerics(n_ctrl=13, n_samples=21, force_regularisation=1e-2, max_iter=1500, checks_per_interval=3)
 
 
 @dataclass(frozen=True)
@@ -106,23 +112,28 @@ class CarrySettings:
 
 
 def walking_phase(skel: Skeleton, numerics: Numerics, free_duration: bool = False) -> PhaseProblem:
-    """A PhaseProblem in foot-space coordinates with the box extras (d, h)."""
-    return PhaseProblem(skel, numerics, foot_space_map(skel), free_duration=free_duration, n_extra=2)
+    """A PhaseProblem in foot-space coordinates with the box extras (d, h, phi)."""
+    return PhaseProblem(skel, numerics, foot_space_map(skel), free_duration=free_duration, n_extra=3)
 
 
 def hold_box(pb: PhaseProblem, band: bool = True) -> None:
     """The box clear of the body at every sample; with band, the hand also within BOX_BAND
-    of pelvis + (d, h), the design variables (extras). Without band (transitions, where the
-    box moves between two carrying postures) the extras are unused and fixed to 0."""
+    of pelvis + (d, h) and the box level at the forearm angle phi for all time (extras
+    d, h, phi). Without band (transitions, where the box moves between two carrying
+    postures) the extras are unused and fixed to 0."""
     box_clear_of_body(pb)
     sl = pb.layout.slices()["extra"]
     if not band:
         pb.lbx[sl] = pb.ubx[sl] = 0.0
         return
     rel = pb.pos("hand") - pb.pos("pelvis")
-    d, h = pb.extra[0], pb.extra[1]
-    pb.lbx[sl] = [BOX_OFFSET_BOUNDS["d"][0], BOX_OFFSET_BOUNDS["h"][0]]
-    pb.ubx[sl] = [BOX_OFFSET_BOUNDS["d"][1], BOX_OFFSET_BOUNDS["h"][1]]
+    d, h, phi = pb.extra[0], pb.extra[1], pb.extra[2]
+    pb.lbx[sl] = [BOX_OFFSET_BOUNDS["d"][0], BOX_OFFSET_BOUNDS["h"][0], -np.pi]
+    pb.ubx[sl] = [BOX_OFFSET_BOUNDS["d"][1], BOX_OFFSET_BOUNDS["h"][1], np.pi]
+    # Planar chain: the forearm's absolute rotation is -(rot + spine + shoulder + elbow) up to
+    # a constant, linear in the control points, so holding it constant there holds it for all
+    # time (the spline is a convex combination of its control points).
+    pb.equal("box_level", ca.sum2(pb.C[:, 2:6]) - phi)
     pb.constrain("box_offset_y", rel[:, 0] - d, -BOX_BAND, BOX_BAND)
     pb.constrain("box_offset_z", rel[:, 1] - h, -BOX_BAND, BOX_BAND)
 
@@ -217,7 +228,8 @@ def walking_guess(
     C = fit(u, pb.layout.n_ctrl, s)
     F = np.zeros((pb.layout.n_samples, 12))
     F[:, 1::2] = 1.0 / 6
-    return pb.layout.pack(C, F, T=duration, extra=box_rel)
+    phi = float(np.mean(C[:, 2:6].sum(axis=1)))
+    return pb.layout.pack(C, F, T=duration, extra=(*box_rel, phi))
 
 
 def to_walking_motion(skel: Skeleton, r, box_mass: float, phase: str) -> Motion:
@@ -228,34 +240,45 @@ def to_walking_motion(skel: Skeleton, r, box_mass: float, phase: str) -> Motion:
     )
 
 
-def solve_carry(skel: Skeleton, settings: CarrySettings, x0: np.ndarray | None = None) -> PhaseOutcome:
-    """Solve one carrying step; raises SolveFailedError when IPOPT fails."""
+def solve_carry(
+    skel: Skeleton, settings: CarrySettings, x0: np.ndarray | None = None, exclude_seeds: tuple[str, ...] = ()
+) -> PhaseOutcome:
+    """Solve one carrying step; raises SolveFailedError when IPOPT fails.
+
+    x0: a first guess (size,); None: warm start from the nearest stored seed (not one named
+    in exclude_seeds), falling back to the automatic kinematic guess."""
     settings.validate()
     box_mass = settings.weight / skel.gravity
     pb = carry_problem(skel, settings.numerics)
     L = settings.length
     params = {"duration": settings.duration, "box_mass": box_mass, "ankle_y": [0.0, 0.0], "step_length": L}
-    if x0 is None:
-        q_hold, _ = reach_posture(skel, 0.2, 1.0, box_mass)
-        ankle = -skel.lengths["foot"]
-        u0 = foot_space_of(skel, q_hold)[0]
-        u0[0], u0[2] = ankle - L / 2, 0.0
-        u0[6:14] = [0.0, 0.0, 0.0, 0.0, -L, 0.0, 0.3, 0.0]
-        u1 = u0.copy()
-        u1[0] += L
-        u1[6:14] = [0.0, 0.0, 0.3, 0.0, L, 0.0, 0.0, 0.0]
-        x0 = walking_guess(skel, pb, u0, u1, {"r": (None, None), "l": (TOE_OFF, 1.0)}, (0.25, 0.25))
-    r = pb.solve(params, x0)
+    r = pb.solve(params, x0) if x0 is not None else None
+    if r is None:
+        r = solve_from_seed_or_guess("carry", pb, params, lambda: _carry_guess(skel, pb, L, box_mass), exclude_seeds)
     if not r.success:
         raise SolveFailedError("carry", r)
-    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time)
+    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry", pb, params)
     out.extra = {
-        "box_offset_m": [float(v) for v in r.x[pb.layout.slices()["extra"]]],
+        "box_offset_m": [float(v) for v in r.x[pb.layout.slices()["extra"]][:2]],
+        "box_angle_rad": float(r.x[pb.layout.slices()["extra"]][2]),
         "step_length_m": L,
         "speed_m_s": settings.speed,
         "x": r.x,
     }
     return out
+
+
+def _carry_guess(skel: Skeleton, pb: CompiledPhase, L: float, box_mass: float) -> np.ndarray:
+    """The automatic kinematic guess of a step of length L (m)."""
+    q_hold, _ = reach_posture(skel, 0.2, 1.0, box_mass)
+    ankle = -skel.lengths["foot"]
+    u0 = foot_space_of(skel, q_hold)[0]
+    u0[0], u0[2] = ankle - L / 2, 0.0
+    u0[6:14] = [0.0, 0.0, 0.0, 0.0, -L, 0.0, 0.3, 0.0]
+    u1 = u0.copy()
+    u1[0] += L
+    u1[6:14] = [0.0, 0.0, 0.3, 0.0, L, 0.0, 0.0, 0.0]
+    return walking_guess(skel, pb, u0, u1, {"r": (None, None), "l": (TOE_OFF, 1.0)}, (0.25, 0.25))
 
 
 def mirrored_steps(step: Motion, step_length: float, n: int) -> Motion:

@@ -24,8 +24,9 @@ from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.gait import mirror_forces
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
 from deliversim.tasks.problem import SolveResult
+from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import LiftSettings
-from deliversim.tasks.transition import transition_numerics, transition_problem
+from deliversim.tasks.transition import START_TOE_OFF, transition_numerics, transition_problem
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 MAX_STEPS = 20
@@ -102,12 +103,14 @@ def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.nd
     return C[which].copy(), du / duration
 
 
-def _solve_transition(skel, kind, params, x0, phase) -> tuple[PhaseOutcome, np.ndarray]:
+def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
+    """Warm start from the nearest stored seed, else from guess() (x0)."""
     pb = transition_problem(skel, transition_numerics(), kind)
-    r: SolveResult = pb.solve(params, x0)
+    r: SolveResult = solve_from_seed_or_guess(f"transition_{kind}", pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
-    return PhaseOutcome(to_walking_motion(skel, r, float(params["box_mass"]), phase), r, pb.build_time), r.x
+    motion = to_walking_motion(skel, r, float(params["box_mass"]), phase)
+    return PhaseOutcome(motion, r, pb.build_time, f"transition_{kind}", pb, params), r.x
 
 
 def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcome:
@@ -130,32 +133,37 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, shift1)
     tpb = transition_problem(skel, transition_numerics(), "start")
-    x0 = walking_guess(skel, tpb, u_start, u_end, {"r": (TOE_OFF, 1.0), "l": (None, None)}, (0.0, 0.0), 1.0)
+    feet1 = {"r": (START_TOE_OFF, 1.0), "l": (None, None)}
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": u_start, "du0": np.zeros(14), "u1": u_end, "du1": duc0}
-    t1, _ = _solve_transition(skel, "start", params, x0, "transition_1")
+    t1, _ = _solve_transition(
+        skel, "start", params, lambda: walking_guess(skel, tpb, u_start, u_end, feet1, (0.0, 0.0), 1.0), "transition_1"
+    )
     out.phases["transition_1"] = t1
 
     # Carrying steps: the solved step, shifted; every second one mirrored.
     steps = [shift_motion(carry.motion, shift1 + k * L, k % 2 == 1, "carry") for k in range(settings.steps)]
     out.phases["carry"] = carry
 
-    # Transition 2: stop from the right-leading state after N steps (mirrored if N is odd).
+    # Transition 2: stop from the right-leading state after N steps (mirrored if N is odd),
+    # solved in the carrying step's frame and then shifted by the distance walked (so its
+    # inputs, and its seed, do not depend on N).
     shift2 = shift1 + settings.steps * L
-    u_stop0 = _shifted_u(uc0, shift2)
     spb = transition_problem(skel, transition_numerics(), "stop")
-    u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], u_stop0[6] - L3)
-    x0 = walking_guess(skel, spb, u_stop0, u_stand, {"r": (None, None), "l": (TOE_OFF, 1.0)}, (0.0, 0.0), 1.0)
-    params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": u_stop0, "du0": duc0}
-    t2, _ = _solve_transition(skel, "stop", params, x0, "transition_2")
-    mirror_stop = settings.steps % 2 == 1
-    if mirror_stop:
-        t2.motion = shift_motion(t2.motion, 0.0, True, "transition_2")
+    u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
+    feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
+    params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": uc0, "du0": duc0}
+    t2, _ = _solve_transition(
+        skel, "stop", params, lambda: walking_guess(skel, spb, uc0, u_stand, feet2, (0.0, 0.0), 1.0), "transition_2"
+    )
+    t2.motion = shift_motion(t2.motion, shift2, settings.steps % 2 == 1, "transition_2")
     out.phases["transition_2"] = t2
 
-    # Unload from standing, feet together.
-    q_stand = t2.motion.q[-1]
-    feet_y = float(u_stop0[6] - L3)
-    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)), feet_y=feet_y)
+    # Unload from standing, feet together, solved with the feet at y = 0 and shifted.
+    feet_y = float(uc0[6] - L3 + shift2)
+    q_stand = t2.motion.q[-1].copy()
+    q_stand[0] -= feet_y
+    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
+    unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     out.phases["unload"] = unload
 
     parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]

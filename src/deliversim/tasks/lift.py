@@ -26,6 +26,7 @@ from deliversim.tasks.contact import box_clear_of_body
 from deliversim.tasks.coordinates import planted_map, project
 from deliversim.tasks.posture import reach_posture
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem, SolveResult
+from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import LiftSettings, Numerics
 
 
@@ -72,12 +73,18 @@ class PhaseOutcome:
     motion: Motion
     result: SolveResult
     build_time: float
+    # What solved it, for storing it as a warm-start seed (deliversim.tasks.seeds):
+    # the seed kind, the compiled problem and its parameter values.
+    seed_kind: str = ""
+    problem: CompiledPhase | None = None
+    params: dict | None = None
 
     def summary(self) -> dict:
         r = self.result
         return {
             "status": r.status,
             "success": r.success,
+            "start": r.start,
             "iterations": r.iterations,
             "wall_time_s": round(r.wall_time, 4),
             "build_time_s": round(self.build_time, 4),
@@ -136,15 +143,20 @@ def solve_lift(
         "box_start": [feet_y + settings.d1, settings.h1],
         "box_end": [feet_y + settings.d2, settings.h2],
     }
-    q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)
-    q_end[0] += feet_y
-    if start_state is None:
-        q_start, _ = reach_posture(skel, settings.d1, settings.h1, box_mass)
-    else:
-        q_start = np.asarray(start_state[0], dtype=float)
+    if start_state is not None:
         params["q0"], params["qd0"] = start_state
-    x0 = initial_guess(pb, skel, q_start, q_end, box_mass)
-    r = pb.solve(params, x0)
+
+    def guess() -> np.ndarray:
+        q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)
+        q_end[0] += feet_y
+        if start_state is None:
+            q_start, _ = reach_posture(skel, settings.d1, settings.h1, box_mass)
+        else:
+            q_start = np.asarray(start_state[0], dtype=float)
+        return initial_guess(pb, skel, q_start, q_end, box_mass)
+
+    kind = "lift" if start_state is None else "lift_from_state"
+    r = solve_from_seed_or_guess(kind, pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
-    return PhaseOutcome(to_motion(skel, r, box_mass, phase), r, pb.build_time)
+    return PhaseOutcome(to_motion(skel, r, box_mass, phase), r, pb.build_time, kind, pb, params)

@@ -8,6 +8,9 @@ Decision vector layout (the ``Layout`` below unpacks it; never use stride arithm
                         derivatives in normalised time s = t / T at the samples, tied
                         to C by linear equalities (lifting them keeps the Hessian
                         block-diagonal per sample: fast and sparse)
+    M   (K, n_ind)      the independent coordinates at the K = k (S - 1) check points
+                        between the samples (k = Numerics.checks_per_interval, evenly
+                        inside each interval), lifted the same way
     F   (S, 12)         contact forces at the S samples in units of the body-plus-box
                         weight (scaled for IPOPT; multiply by the weight for N), order
                         of f_contact
@@ -45,12 +48,18 @@ class Layout:
     free_duration: bool
     n_extra: int
     n_ind: int = N_DOF
+    checks_per_interval: int = 1
+
+    @property
+    def n_check(self) -> int:
+        return len(check_points(self.n_samples, self.checks_per_interval))
 
     @property
     def sizes(self) -> dict[str, int]:
         return {
             "C": self.n_ctrl * self.n_ind,
             "U": self.n_samples * 3 * self.n_ind,
+            "M": self.n_check * self.n_ind,
             "F": self.n_samples * 2 * N_CONTACT,
             "T": int(self.free_duration),
             "extra": self.n_extra,
@@ -75,6 +84,7 @@ class Layout:
         out = {
             "C": reshape(x[sl["C"]], self.n_ctrl, self.n_ind),
             "U": reshape(x[sl["U"]], self.n_samples, 3 * self.n_ind),
+            "M": reshape(x[sl["M"]], self.n_check, self.n_ind),
             "F": reshape(x[sl["F"]], self.n_samples, 2 * N_CONTACT),
             "T": x[sl["T"]][0] if self.free_duration else None,
             "extra": x[sl["extra"]],
@@ -86,11 +96,20 @@ class Layout:
         N0, N1, N2 = basis(self.n_ctrl, np.linspace(0.0, 1.0, self.n_samples))
         C = np.asarray(C, dtype=float)
         U = np.hstack([N0 @ C, N1 @ C, N2 @ C])
-        parts = [C.ravel(order="F"), U.ravel(order="F"), np.asarray(F).ravel(order="F")]
+        M = basis(self.n_ctrl, check_points(self.n_samples, self.checks_per_interval))[0] @ C
+        parts = [C.ravel(order="F"), U.ravel(order="F"), M.ravel(order="F"), np.asarray(F).ravel(order="F")]
         if self.free_duration:
             parts.append([T])
         parts.append(np.asarray(extra, dtype=float))
         return np.concatenate([np.asarray(p, dtype=float) for p in parts])
+
+
+def check_points(n_samples: int, per_interval: int) -> np.ndarray:
+    """(per_interval (S - 1),) normalised times evenly inside each of the S - 1 intervals
+    between S uniform samples (1: the midpoints; 3: the quarter points)."""
+    s = np.linspace(0.0, 1.0, n_samples)
+    fractions = np.arange(1, per_interval + 1) / (per_interval + 1)
+    return np.concatenate([s[:-1] + f * np.diff(s) for f in fractions])
 
 
 class PhaseProblem:
@@ -114,10 +133,17 @@ class PhaseProblem:
         self.skel, self.num = skel, numerics
         self.coords = free_map(skel) if coords is None else coords
         self.fns = dynamics_functions(skel)
-        self.layout = Layout(numerics.n_ctrl, numerics.n_samples, free_duration, n_extra, self.coords.n_independent)
+        self.layout = Layout(
+            numerics.n_ctrl,
+            numerics.n_samples,
+            free_duration,
+            n_extra,
+            self.coords.n_independent,
+            numerics.checks_per_interval,
+        )
         self.x = ca.SX.sym("x", self.layout.size)
         v = self.layout.unpack(self.x)
-        self.C, self.extra = v["C"], v["extra"]
+        self.C, self.extra, self._M = v["C"], v["extra"], v["M"]
         self._params: dict[str, ca.SX] = {}
         self.T = v["T"] if free_duration else self.param("duration")
         self.box_mass = self.param("box_mass")
@@ -226,9 +252,15 @@ class PhaseProblem:
             )
         # Between the samples too: the map is singular at a straight knee, and a leg that
         # overstretches between two samples would make the motion there meaningless. So the
-        # extension bound and the dependent joint limits are also imposed at the midpoints.
-        s_mid = 0.5 * (self.s[1:] + self.s[:-1])
-        u_mid = ca.mtimes(ca.DM(basis(lay.n_ctrl, s_mid)[0]), self.C)
+        # extension bound and the dependent joint limits are also imposed at check points
+        # inside every sample interval: the midpoint for lifts (tests/test_lift.py checks
+        # the planted feet on a dense grid), the quarter points for walking (midpoints alone
+        # let a swing leg just after toe-off overstretch by 1e-4 between them:
+        # tests/test_carry.py). The coordinates there are lifted variables M (on C directly
+        # the map made the control-point block of the Hessian dense: 3x slower iterations).
+        s_mid = check_points(lay.n_samples, lay.checks_per_interval)
+        u_mid = self._M
+        self.equal("spline_check", u_mid - ca.mtimes(ca.DM(basis(lay.n_ctrl, s_mid)[0]), self.C))
         q_mid, ext_mid = cm.function.map(len(s_mid))(u_mid.T, self.ankle_y)
         if dep:
             M = len(s_mid)
@@ -302,6 +334,8 @@ class PhaseProblem:
         out_fn = ca.Function("out", [self.x, p], [self.q, self.qd, self.qdd, self.tau, self.F, self.T, self.effort])
         return CompiledPhase(
             solver,
+            nlp,
+            opts,
             names,
             {n: self._params[n].shape[0] for n in names},
             self.layout,
@@ -337,13 +371,34 @@ class SolveResult:
     f_contact: np.ndarray
     duration: float
     effort: float
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    start: str = "guess"  # where the solve started: "guess" or "seed <name>"
+
+
+# IPOPT options of a warm start from a converged point with its multipliers: keep the
+# iterate where it is (no push into the interior) and start with a small barrier.
+WARM_START_OPTIONS = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-5,
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_bound_frac": 1e-9,
+    "ipopt.warm_start_slack_bound_push": 1e-9,
+    "ipopt.warm_start_slack_bound_frac": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+}
 
 
 @dataclass
 class CompiledPhase:
-    """An IPOPT solver for one problem structure, reused across parameter values."""
+    """An IPOPT solver for one problem structure, reused across parameter values.
+
+    solve(..., lam=(lam_x, lam_g)) warm-starts a second IPOPT instance that shares this
+    one's derivative functions (built on first use, ~1 s)."""
 
     solver: ca.Function
+    nlp: dict
+    options: dict
     param_names: list[str]
     param_sizes: dict[str, int]
     layout: Layout
@@ -357,6 +412,42 @@ class CompiledPhase:
     build_time: float
     coords: CoordinateMap
     progress: IterationPrinter
+
+    def __post_init__(self) -> None:
+        self._warm_solver: ca.Function | None = None
+
+    @property
+    def warm_solver(self) -> ca.Function:
+        if self._warm_solver is None:
+            derivatives = {
+                "hess_lag": self.solver.get_function("nlp_hess_l"),
+                "jac_g": self.solver.get_function("nlp_jac_g"),
+                "grad_f": self.solver.get_function("nlp_grad_f"),
+            }
+            opts = {**self.options, **WARM_START_OPTIONS, **derivatives}
+            self._warm_solver = ca.nlpsol("phase_warm", "ipopt", self.nlp, opts)
+        return self._warm_solver
+
+    @property
+    def structure_key(self) -> str:
+        """Hash of the NLP's structure (sizes, constraint names and bounds): a stored seed
+        fits this problem only when its key is equal."""
+        import hashlib
+
+        h = hashlib.sha256()
+        h.update(repr((self.layout.sizes, self.param_sizes, self.g_names)).encode())
+        for a in (self.lbg, self.ubg, self.lbx, self.ubx):
+            h.update(np.where(np.isfinite(a), np.round(a, 12), a).tobytes())
+        return h.hexdigest()[:16]
+
+    def unpack_params(self, p: np.ndarray) -> dict:
+        """Inverse of pack_params: {name: (size,) array}."""
+        out, i = {}, 0
+        for n in self.param_names:
+            k = self.param_sizes[n]
+            out[n] = np.asarray(p[i : i + k], dtype=float)
+            i += k
+        return out
 
     def pack_params(self, values: dict) -> np.ndarray:
         missing = [n for n in self.param_names if n not in values]
@@ -375,14 +466,26 @@ class CompiledPhase:
             return float(vg[ig]), self.g_names[ig]
         return float(vx[ix]), "variable_bounds"
 
-    def solve(self, params: dict, x0: np.ndarray, lbx=None, ubx=None, violation_tol: float = 1e-6) -> SolveResult:
+    def solve(
+        self,
+        params: dict,
+        x0: np.ndarray,
+        lbx=None,
+        ubx=None,
+        violation_tol: float = 1e-6,
+        lam: tuple[np.ndarray, np.ndarray] | None = None,
+        start: str = "guess",
+    ) -> SolveResult:
+        """Solve from x0 (size,); lam = (lam_x (size,), lam_g (n_g,)) makes it a warm start."""
         p = self.pack_params(params)
         lbx = self.lbx if lbx is None else lbx
         ubx = self.ubx if ubx is None else ubx
+        solver = self.solver if lam is None else self.warm_solver
+        kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
         t0 = time.perf_counter()
-        sol = self.solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **kw)
         wall = time.perf_counter() - t0
-        stats = self.solver.stats()
+        stats = solver.stats()
         x = np.asarray(sol["x"]).ravel()
         viol, worst = self.violation(x, p)
         q, qd, qdd, tau, F, T, eff = (np.asarray(v) for v in self.out_fn(x, p))
@@ -402,6 +505,9 @@ class CompiledPhase:
             f_contact=F,
             duration=float(T.item()),
             effort=float(eff.item()),
+            lam_x=np.asarray(sol["lam_x"]).ravel(),
+            lam_g=np.asarray(sol["lam_g"]).ravel(),
+            start=start,
         )
 
 

@@ -51,6 +51,7 @@ class Numerics:
     print_level: int = 0
     mu_strategy: str = "adaptive"  # IPOPT barrier update
     mu_init: float = 0.1
+    checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
 
 
 @dataclass(frozen=True)

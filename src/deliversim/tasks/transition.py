@@ -8,7 +8,7 @@ gives no values): effort stays the main criterion, discomfort breaks its tie wit
 awkward intermediate postures; both terms are O(0.1) per second here.
 
 'start' (lift -> carry): both feet flat at the start; the right foot shifts its weight
-off [0, 0.2], swings (0.2, 1) and lands one step length ahead; the left foot stays flat
+off [0, 0.4], swings (0.4, 1) and lands one step length ahead; the left foot stays flat
 [0, 0.7] and rises on its ball [0.7, 1]. It starts at the lift's final state and ends
 exactly at the carrying step's initial state (positions and velocities).
 
@@ -34,10 +34,14 @@ from deliversim.tasks.settings import Numerics
 C_EFFORT = 1.0
 C_DISCOMFORT = 0.1
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
-# Gait initiation: the standing foot keeps its heel down longer than in steady walking, so
-# the centre of pressure can stay behind the centre of mass (at the heel) while the body
-# speeds up from rest to walking speed within the one transition step.
-START_HEEL_OFF = 0.8
+# Gait initiation: both feet stay down for the first START_TOE_OFF of the step: standing
+# with the feet together, the body must first get its centre of mass moving forward (the
+# anticipatory phase of gait initiation, ~0.4-0.6 s in people) before the swing foot
+# lifts; with 0.2, as in steady walking, no solution exists. The standing foot's heel
+# rises at START_HEEL_OFF, as in steady walking: at 0.8 its flat-footed leg cannot reach
+# the carrying step's first posture (IPOPT: locally infeasible, end state 0.7 mm short).
+START_TOE_OFF = 0.4
+START_HEEL_OFF = 0.7
 
 
 def transition_numerics() -> Numerics:
@@ -70,7 +74,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
 
     if kind == "start":
         u1p, du1p = pb.param("u1", 14), pb.param("du1", 14)
-        right = apply_schedule(pb, "r", [(0.0, TOE_OFF, "flat"), (TOE_OFF, 1.0, "swing")], u0p[6])
+        right = apply_schedule(pb, "r", [(0.0, START_TOE_OFF, "flat"), (START_TOE_OFF, 1.0, "swing")], u0p[6])
         left = apply_schedule(pb, "l", [(0.0, START_HEEL_OFF, "flat"), (START_HEEL_OFF, 1.0, "pivot")], u0p[10])
         right[-1, :] = True  # lands flat at s = 1 (the carrying step's initial state)
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))

@@ -1,0 +1,60 @@
+"""Regenerate the warm-start seed library (src/deliversim/tasks/data/seeds/).
+
+    .venv/bin/python scripts/make_seeds.py
+
+Fresh: the old seeds are deleted first, so every seed comes from IPOPT on the current
+problems: the baseline lift and the 80 N, 1.2 m/s carrying step from the automatic guess,
+the other thesis carrying cases by continuation from their neighbours (the 1.4 m/s step
+has no solution from the kinematic guess), then the whole default delivery and a 100 N
+one, whose transitions and unload become seeds too. Prints each solve's start and
+iterations. Takes a few minutes; run it after any change to a problem's structure
+(tests/test_seeds.py says when).
+"""
+
+from __future__ import annotations
+
+import time
+
+from deliversim import load_skeleton
+from deliversim.tasks import seeds
+from deliversim.tasks.carry import CarrySettings, solve_carry
+from deliversim.tasks.deliver import DeliverySettings, solve_delivery
+from deliversim.tasks.lift import PhaseOutcome, solve_lift
+from deliversim.tasks.settings import LiftSettings
+
+# (case name, weight N, speed m/s); in order: each one starts from the nearest already made.
+CARRY_CASES = [
+    ("80N_1.2", 80.0, 1.2),
+    ("160N_1.2", 160.0, 1.2),
+    ("120N_1.2", 120.0, 1.2),
+    ("80N_1.0", 80.0, 1.0),
+    ("80N_1.3", 80.0, 1.3),
+    ("80N_1.4", 80.0, 1.4),
+]
+# The 160 N delivery is not among them: its start transition has no solution (README, Status).
+DELIVERIES = [("80N", DeliverySettings()), ("100N", DeliverySettings(weight=100.0))]
+
+
+def store(o: PhaseOutcome, case: str) -> None:
+    r = o.result
+    path = seeds.save(o.seed_kind, case, o.problem, o.params, r)
+    print(f"  {o.seed_kind:<18} {case:<10} {r.iterations:5d} it {r.wall_time:6.1f} s  from {r.start} -> {path.name}")
+
+
+def main() -> None:
+    for old in seeds.SEED_DIR.glob("*.npz"):
+        old.unlink()
+    skel = load_skeleton()
+    t0 = time.perf_counter()
+    store(solve_lift(skel, LiftSettings()), "baseline")
+    for case, weight, speed in CARRY_CASES:
+        store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
+    for case, settings in DELIVERIES:
+        out = solve_delivery(skel, settings)
+        for name in ("transition_1", "transition_2", "unload"):
+            store(out.phases[name], case)
+    print(f"done in {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,136 @@
+"""Warm starts from a library of converged phases (primal and dual), shipped with the package.
+
+Walking phases need hundreds of IPOPT iterations from a kinematic first guess (and the
+1.4 m/s step none from it at all); from a converged neighbour they need a few dozen, and
+from a converged point of the same inputs two or three. So every phase solve first tries
+a warm start from the nearest stored seed of the same problem structure and falls back to
+the automatic guess if that fails. The answer is always IPOPT's, on the current problem,
+with the same convergence and violation checks; a seed only decides where IPOPT starts
+(``SolveResult.start`` says which, and the run's summary.json records it).
+
+Seeds are made by ``scripts/make_seeds.py`` (thesis cases, by continuation) and stored as
+``data/seeds/<phase>__<case>.npz``: x, lam_x, lam_g, the packed parameters and the
+structure key of the problem. A seed whose key differs from the current problem's is
+ignored (tests/test_seeds.py fails until they are regenerated).
+
+Nearest: the smallest scaled distance between the packed parameter vectors, each
+parameter divided by its scale in PARAM_SCALES (default 1: angles in rad, lengths in m).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, replace
+from functools import cache
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from deliversim.tasks.problem import CompiledPhase, SolveResult
+
+SEED_DIR = Path(str(files("deliversim.tasks") / "data" / "seeds"))
+PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s, m
+# DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
+ENV_SWITCH = "DELIVERSIM_SEEDS"
+HOMOTOPY_STEPS = 4  # warm-started solves from a seed's parameters to the requested ones
+
+
+@dataclass(frozen=True)
+class Seed:
+    name: str
+    key: str
+    params: np.ndarray  # packed parameters of the stored solve
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+def seeds_enabled() -> bool:
+    return os.environ.get(ENV_SWITCH, "1") != "0"
+
+
+@cache
+def _load(path: Path) -> Seed:
+    with np.load(path) as z:
+        return Seed(path.stem, str(z["key"]), z["params"], z["x"], z["lam_x"], z["lam_g"])
+
+
+def library(phase: str, directory: Path = SEED_DIR) -> list[Seed]:
+    """All stored seeds of a phase ('lift', 'unload', 'carry', 'transition_start', ...)."""
+    return [_load(p) for p in sorted(directory.glob(f"{phase}__*.npz"))]
+
+
+def _scales(pb: CompiledPhase) -> np.ndarray:
+    return np.concatenate([np.full(pb.param_sizes[n], PARAM_SCALES.get(n, 1.0)) for n in pb.param_names])
+
+
+def nearest(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] = ()) -> Seed | None:
+    """The stored seed of this phase and structure nearest to params, or None."""
+    if not seeds_enabled():
+        return None
+    p, sc = pb.pack_params(params), _scales(pb)
+    key = pb.structure_key
+    found = [s for s in library(phase) if s.key == key and s.name not in exclude and s.params.shape == p.shape]
+    if not found:
+        return None
+    return min(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)))
+
+
+def solve_from_seed_or_guess(
+    phase: str, pb: CompiledPhase, params: dict, guess, exclude: tuple[str, ...] = (), **kw
+) -> SolveResult:
+    """Warm start from the nearest seed; if that fails, walk from the seed's parameters to
+    these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
+    guess() (a callable returning x0). kw go to CompiledPhase.solve. The result's
+    iterations and wall_time count every attempt; its start says which path gave it."""
+    seed = nearest(phase, pb, params, exclude)
+    spent = [0, 0.0]
+
+    def attempt(values: dict, x0, lam=None, start="guess") -> SolveResult:
+        r = pb.solve(values, x0, lam=lam, start=start, **kw)
+        spent[0] += r.iterations
+        spent[1] += r.wall_time
+        return r
+
+    def total(r: SolveResult) -> SolveResult:
+        return replace(r, iterations=spent[0], wall_time=spent[1])
+
+    if seed is not None:
+        name = f"seed {seed.name}"
+        r = attempt(params, seed.x, (seed.lam_x, seed.lam_g), name)
+        if r.success:
+            return total(r)
+        p_seed, p_goal = seed.params, pb.pack_params(params)
+        x, lam = seed.x, (seed.lam_x, seed.lam_g)
+        for k in range(1, HOMOTOPY_STEPS + 1):
+            r = attempt(pb.unpack_params(p_seed + k / HOMOTOPY_STEPS * (p_goal - p_seed)), x, lam, name)
+            if not r.success:
+                break
+            x, lam = r.x, (r.lam_x, r.lam_g)
+        if r.success:
+            return total(replace(r, start=f"{name}, {HOMOTOPY_STEPS} homotopy steps"))
+    r = attempt(params, guess())
+    return total(replace(r, start="guess" if seed is None else "guess (the seed failed)"))
+
+
+def save(phase: str, case: str, pb: CompiledPhase, params: dict, r: SolveResult, directory: Path = SEED_DIR) -> Path:
+    """Store a converged solve as seed <phase>__<case>.npz (atomically)."""
+    if not r.success:
+        raise ValueError(f"refusing to store the failed solve of {phase} {case} as a seed")
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{phase}__{case}.npz"
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(
+        tmp,
+        key=pb.structure_key,
+        params=pb.pack_params(params),
+        x=r.x,
+        lam_x=r.lam_x,
+        lam_g=r.lam_g,
+        info=json.dumps({"iterations": r.iterations, "objective": r.objective, "start": r.start}),
+    )
+    tmp.replace(path)
+    _load.cache_clear()
+    return path

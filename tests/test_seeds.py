@@ -1,0 +1,99 @@
+"""Warm-start seeds: they fit the current problems, they are converged points of them, and
+they change where IPOPT starts, not the answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from deliversim.tasks import seeds
+from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
+from deliversim.tasks.lift import lift_problem, solve_lift
+from deliversim.tasks.settings import LiftSettings, Numerics
+from deliversim.tasks.transition import transition_numerics, transition_problem
+
+KINDS = ("lift", "lift_from_state", "carry", "transition_start", "transition_stop")
+
+
+def _problem(skel, kind):
+    return {
+        "lift": lambda: lift_problem(skel, Numerics(), False),
+        "lift_from_state": lambda: lift_problem(skel, Numerics(), True),
+        "carry": lambda: carry_problem(skel, CarrySettings().numerics),
+        "transition_start": lambda: transition_problem(skel, transition_numerics(), "start"),
+        "transition_stop": lambda: transition_problem(skel, transition_numerics(), "stop"),
+    }[kind]()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_shipped_seeds_fit_and_are_converged_points(skeleton, kind):
+    """Stale seeds (a problem changed its structure) fail here: rerun scripts/make_seeds.py."""
+    pb = _problem(skeleton, kind)
+    lib = seeds.library(kind)
+    assert lib, f"no seeds for {kind}"
+    for s in lib:
+        assert s.key == pb.structure_key, f"{s.name} is stale: rerun scripts/make_seeds.py"
+        r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
+        assert r.success, (s.name, r.status)
+        assert r.iterations <= 10, (s.name, r.iterations)
+        # Same point: the joint profiles (control points) and the objective (force splits
+        # and bound-active toe pitches have nearly flat directions: ~1e-4 moves).
+        C = pb.layout.unpack(r.x)["C"]
+        np.testing.assert_allclose(C, pb.layout.unpack(s.x)["C"], atol=1e-3)  # rad, m
+        f_seed = float(pb.solver.get_function("nlp_f")(s.x, s.params))
+        assert r.objective == pytest.approx(f_seed, rel=1e-5)  # IPOPT tol 1e-8 (scaled), not exact
+
+
+def test_seeded_and_cold_lift_agree(skeleton, monkeypatch):
+    seeded = solve_lift(skeleton, LiftSettings(weight=100.0))
+    assert seeded.result.start == "seed lift__baseline"
+    monkeypatch.setenv(seeds.ENV_SWITCH, "0")
+    cold = solve_lift(skeleton, LiftSettings(weight=100.0))
+    assert cold.result.start == "guess"
+    assert seeded.result.iterations < cold.result.iterations
+    assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
+    np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-4)
+
+
+def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
+    """The baseline step from the automatic guess (hundreds of iterations) and from a
+    neighbouring seed (a few dozen) is the same optimum."""
+    seeded = solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
+    assert seeded.result.start.startswith("seed carry__") and "80N_1.2" not in seeded.result.start
+    monkeypatch.setenv(seeds.ENV_SWITCH, "0")
+    cold = solve_carry(skeleton, CarrySettings())
+    assert cold.result.start == "guess"
+    assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
+    np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-3)
+
+
+def test_a_failing_seed_falls_back_to_the_guess(skeleton, tmp_path, monkeypatch):
+    pb = lift_problem(skeleton, Numerics(), False)
+    good = seeds.library("lift")[0]
+    bad = seeds.Seed("lift__bad", good.key, good.params, np.full_like(good.x, np.nan), good.lam_x, good.lam_g)
+    monkeypatch.setattr(seeds, "nearest", lambda *a, **k: bad)
+    params = pb.unpack_params(good.params)
+    r = seeds.solve_from_seed_or_guess("lift", pb, params, lambda: good.x)
+    assert r.success
+    assert r.start == "guess (the seed failed)"
+    assert r.iterations > 0
+
+
+def test_switch_off_and_structure_mismatch_give_no_seed(skeleton, monkeypatch):
+    pb = lift_problem(skeleton, Numerics(), False)
+    params = pb.unpack_params(seeds.library("lift")[0].params)
+    assert seeds.nearest("lift", pb, params) is not None
+    assert seeds.nearest("carry", pb, params) is None  # other structure
+    monkeypatch.setenv(seeds.ENV_SWITCH, "0")
+    assert seeds.nearest("lift", pb, params) is None
+
+
+def test_refuses_to_store_a_failed_solve(skeleton, tmp_path):
+    pb = lift_problem(skeleton, Numerics(), False)
+    s = seeds.library("lift")[0]
+    r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match="failed"):
+        seeds.save("lift", "x", pb, pb.unpack_params(s.params), replace(r, success=False), tmp_path)
+    assert not list(tmp_path.iterdir())
