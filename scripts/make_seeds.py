@@ -1,18 +1,22 @@
 """Regenerate the warm-start seed library (src/deliversim/tasks/data/seeds/).
 
-    .venv/bin/python scripts/make_seeds.py
+    .venv/bin/python scripts/make_seeds.py [--fresh]
 
-Fresh: the old seeds are deleted first, so every seed comes from IPOPT on the current
-problems: the baseline lift and the 80 N, 1.2 m/s carrying step from the automatic guess,
-the other thesis carrying cases by continuation from their neighbours (the 1.4 m/s step
-has no solution from the kinematic guess), then the whole default delivery and a 100 N
-one, whose transitions and unload become seeds too. Prints each solve's start and
+Every seed comes from IPOPT on the current problems, each solve starting from the nearest
+seed already stored (old ones whose structure still fits included; --fresh deletes them
+first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
+1.2 m/s carrying step, the other thesis carrying cases by continuation from their
+neighbours, then the whole default delivery and a 100 N one, whose transitions and unload
+become seeds too. (From scratch, the start transition of the current carrying step needs
+the chain: with the pelvis tilt bound it does not converge from the kinematic guess in
+1500 iterations; the stored seeds came from the earlier step without that bound.) Prints each solve's start and
 iterations. Takes a few minutes; run it after any change to a problem's structure
 (tests/test_seeds.py says when).
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from deliversim import load_skeleton
@@ -42,8 +46,11 @@ def store(o: PhaseOutcome, case: str) -> None:
 
 
 def main() -> None:
-    for old in seeds.SEED_DIR.glob("*.npz"):
-        old.unlink()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fresh", action="store_true", help="delete the stored seeds first")
+    if ap.parse_args().fresh:
+        for old in seeds.SEED_DIR.glob("*.npz"):
+            old.unlink()
     skel = load_skeleton()
     t0 = time.perf_counter()
     store(solve_lift(skel, LiftSettings()), "baseline")

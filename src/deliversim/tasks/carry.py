@@ -57,6 +57,12 @@ BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pel
 # bounds effort is least with the box held overhead on a straight arm (no elbow or shoulder
 # moment), which nobody does with a 0.24 m box. d: forward of the hips; h: above the hips (m).
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
+# Pelvis pitch while walking: bounded as in the data file (+-30 deg; the thesis locks it at
+# 0, lifting needs it). Tried and left open (issue 4): with +-10 deg the step alone is more
+# human and cheaper (effort 0.089 vs 0.102; pelvis rocking 9 instead of 34 deg per step,
+# swing knee 69 instead of 87 deg) but the start transition from the lift's final posture
+# (pelvis at -28 deg) then has no solution (IPOPT: end state 3-5 mm short).
+PELVIS_TILT_BOUND = np.radians(30.0)
 
 
 def default_step_length(speed: float) -> float:
@@ -182,7 +188,17 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     keep = [k for k in range(12) if not (f_fixed[-1, k] and f_fixed[0, swap[k]])]
     pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[keep])
     hold_box(pb)
+    limit_pelvis_tilt(pb)
     return pb.build()
+
+
+def limit_pelvis_tilt(pb: PhaseProblem, bound: float = PELVIS_TILT_BOUND) -> None:
+    """|global_rot| <= bound (rad) for all time (on its control points)."""
+    sl = pb.layout.slices()["C"]
+    n = pb.layout.n_ctrl
+    rows = np.arange(sl.start, sl.stop).reshape(-1, n)[pb.coords.names.index("global_rot")]
+    pb.lbx[rows] = np.maximum(pb.lbx[rows], -bound)
+    pb.ubx[rows] = np.minimum(pb.ubx[rows], bound)
 
 
 def _smooth(s):
