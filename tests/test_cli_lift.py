@@ -75,7 +75,8 @@ def _check_run_folder(out: Path, phase: str, start, end, weight: float) -> dict:
     return summary
 
 
-def test_lift_writes_the_run_folder_and_validation(tmp_path, capsys):
+def test_lift_writes_the_run_folder_and_validation(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("DELIVERSIM_SEEDS", "0")  # a real solve from the guess, not the stored seed
     out = tmp_path / "run"
     rc = main(["lift", "--out", str(out), "--quiet", "--validate"])
     stdout = capsys.readouterr().out

@@ -51,3 +51,32 @@ def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_
     for name in ("motion.png", "joint_angles.png", "joint_torques.png", "grf.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
         assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
+
+
+def _check_delivery(out):
+    for name, o in out.phases.items():
+        assert o.result.success and o.result.max_violation <= 1e-6, (name, o.result.status)
+    for b in out.boundaries:
+        assert b["q"] <= 1e-6 and b["qd"] <= 1e-6, b
+
+
+def test_delivery_between_the_seeds_converges_from_them(skeleton):
+    """90 N at 1.1 m/s is no stored case: every phase is a real warm-started solve."""
+    out = solve_delivery(skeleton, DeliverySettings(weight=90.0, speed=1.1, steps=3))
+    _check_delivery(out)
+    assert all(o.result.start.startswith("seed") for o in out.phases.values())
+    assert all(o.result.iterations > 0 for o in out.phases.values())
+    assert out.motion.phases == list(PHASES)
+    # Three steps: the last one mirrored, so the stop transition is mirrored too; feet
+    # together and at rest at the end.
+    assert np.abs(out.motion.qd[-1]).max() < 1e-6
+
+
+@pytest.mark.slow
+def test_delivery_without_seeds_converges(skeleton, monkeypatch):
+    from deliversim.tasks import seeds
+
+    monkeypatch.setenv(seeds.ENV_SWITCH, "0")
+    out = solve_delivery(skeleton, DeliverySettings())
+    _check_delivery(out)
+    assert all(o.result.start == "guess" for o in out.phases.values())

@@ -270,8 +270,9 @@ def test_reach_check_accepts_the_region_it_names(skel):
 
 
 # ---------------------------------------------------------------------- failed solves
-def test_failed_solve_raises_with_status_and_violation(skel):
-    """Three IPOPT iterations cannot converge: the failure is raised, not returned."""
+def test_failed_solve_raises_with_status_and_violation(skel, monkeypatch):
+    """Three IPOPT iterations cannot converge from the guess: the failure is raised, not returned."""
+    monkeypatch.setenv("DELIVERSIM_SEEDS", "0")  # the stored seed would converge in 0 iterations
     s = LiftSettings(numerics=Numerics(max_iter=3))
     with pytest.raises(SolveFailedError) as e:
         solve_lift(skel, s)

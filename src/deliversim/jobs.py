@@ -96,9 +96,19 @@ def write_run(
             from deliversim.viz import render_video
 
             tmp_mp4 = tmp / ".video.mp4"
-            # The MuJoCo replay, as the person would move in the physics engine.
-            box = np.interp(trace["time"], motion.time, motion.box_mass)
-            render_video(tmp_mp4, trace["qpos"], trace["time"], box, skeleton=motion.skeleton)
+            fwd = report["overall"]["forward"]
+            if fwd["upright"]:
+                # The MuJoCo replay, as the person moves in the physics engine.
+                box = np.interp(trace["time"], motion.time, motion.box_mass)
+                render_video(tmp_mp4, trace["qpos"], trace["time"], box, skeleton=motion.skeleton)
+                shows = "the MuJoCo forward replay"
+            else:
+                # A replay that fell shows the fall, not the prediction: play the prediction
+                # back in the MuJoCo twin instead, and say so.
+                render_video(tmp_mp4, motion.q, motion.time, motion.box_mass, skeleton=motion.skeleton)
+                shows = f"the prediction in the MuJoCo twin (the forward replay fell at {fwd['fall_time_s']:.2f} s)"
+            summary_dict["video"] = shows
+            sys.stdout.write(f"video: {shows}\n")
             moves.append((tmp_mp4, Path(video)))
         from deliversim.ergonomics import write_ergonomics
         from deliversim.interop import write_opensim
