@@ -35,7 +35,7 @@ def run(skel, label: str, settings: DeliverySettings) -> None:
     verdict = "met" if solve < m.duration else "MISSED"
     print(
         f"motion {m.duration:.2f} s; solve {solve:.2f} s = {solve / m.duration:.2f}x the motion (target {verdict}); "
-        f"call {wall:.1f} s incl. build {build:.1f} s (first call only) and sampling"
+        f"whole call {wall:.1f} s (the first one also builds the phases: {build:.1f} s)"
     )
 
 

@@ -6,10 +6,8 @@ Every seed comes from IPOPT on the current problems, each solve starting from th
 seed already stored (old ones whose structure still fits included; --fresh deletes them
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
-neighbours, then the whole default delivery and a 100 N one, whose transitions and unload
-become seeds too. (From scratch, the start transition of the current carrying step needs
-the chain: with the pelvis tilt bound it does not converge from the kinematic guess in
-1500 iterations; the stored seeds came from the earlier step without that bound.) Prints each solve's start and
+neighbours, then the whole default delivery and three more (100 N, 120 N, 80 N at
+1.0 m/s), whose transitions and unload become seeds too. Prints each solve's start and
 iterations. Takes a few minutes; run it after any change to a problem's structure
 (tests/test_seeds.py says when).
 """
@@ -35,8 +33,14 @@ CARRY_CASES = [
     ("80N_1.3", 80.0, 1.3),
     ("80N_1.4", 80.0, 1.4),
 ]
-# The 160 N delivery is not among them: its start transition has no solution (README, Status).
-DELIVERIES = [("80N", DeliverySettings()), ("100N", DeliverySettings(weight=100.0))]
+# The 160 N and the 1.4 m/s deliveries are not among them: their start transitions have no
+# solution (README, Status).
+DELIVERIES = [
+    ("80N", DeliverySettings()),
+    ("100N", DeliverySettings(weight=100.0)),
+    ("120N", DeliverySettings(weight=120.0)),
+    ("80N_1.0", DeliverySettings(speed=1.0)),
+]
 
 
 def store(o: PhaseOutcome, case: str) -> None:
