@@ -58,10 +58,12 @@ BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pel
 # moment), which nobody does with a 0.24 m box. d: forward of the hips; h: above the hips (m).
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
 # Pelvis pitch while walking: bounded as in the data file (+-30 deg; the thesis locks it at
-# 0, lifting needs it). Tried and left open (issue 4): with +-10 deg the step alone is more
-# human and cheaper (effort 0.089 vs 0.102; pelvis rocking 9 instead of 34 deg per step,
-# swing knee 69 instead of 87 deg) but the start transition from the lift's final posture
-# (pelvis at -28 deg) then has no solution (IPOPT: end state 3-5 mm short).
+# 0, lifting needs it). The step's optimum is local, and the bound picks the basin: from the
+# automatic guess IPOPT finds effort 0.102 (+-30 deg; the pelvis rocks 34 deg per step),
+# 0.0795 (+-20), 0.129 (+-15), 0.0887 (+-10: pelvis rocks 9 deg, swing knee 69 instead of
+# 87 deg, the most human). But the start transition from the lift's final posture (pelvis
+# at -28 deg) has no solution into the +-10 and +-20 deg steps (IPOPT: locally infeasible,
+# end state 3-5 mm short) and the +-15 deg one is the dearest, so +-30 deg it is (issue 4).
 PELVIS_TILT_BOUND = np.radians(30.0)
 
 
