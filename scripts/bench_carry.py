@@ -45,7 +45,7 @@ def main() -> None:
     print(f"{'case':<14}{'how':<11}{'iter':>6}{'solve s':>9}{'x step':>8}  start")
     for weight, speed in CASES:
         s = CarrySettings(speed=speed, weight=weight)
-        own = f"carry__{weight:g}N_{speed:g}"
+        own = f"carry__{weight:g}N_{speed:.1f}"
         rows = [("neighbour", (own,)), ("own seed", ())]
         if (weight, speed) == (80.0, 1.2):
             rows.insert(0, ("cold", None))
