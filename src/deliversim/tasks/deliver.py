@@ -19,6 +19,7 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
+from deliversim.tasks import progress
 from deliversim.tasks.carry import TOE_OFF, CarrySettings, solve_carry, to_walking_motion, walking_guess
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.gait import mirror_forces
@@ -120,8 +121,10 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     box_mass = settings.weight / skel.gravity
     L3 = skel.lengths["foot"]
 
+    progress.phase("lift")
     lift = solve_lift(skel, settings.lift(), phase="lift")
     out.phases["lift"] = lift
+    progress.phase("carry")
     carry = solve_carry(skel, settings.carry())
     L = carry.extra["step_length_m"]
     cpb = _carry_pb(skel, settings)
@@ -135,6 +138,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     tpb = transition_problem(skel, transition_numerics(), "start")
     feet1 = {"r": (START_TOE_OFF, 1.0), "l": (None, None)}
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": u_start, "du0": np.zeros(14), "u1": u_end, "du1": duc0}
+    progress.phase("transition_1")
     t1, _ = _solve_transition(
         skel, "start", params, lambda: walking_guess(skel, tpb, u_start, u_end, feet1, (0.0, 0.0), 1.0), "transition_1"
     )
@@ -152,6 +156,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": uc0, "du0": duc0}
+    progress.phase("transition_2")
     t2, _ = _solve_transition(
         skel, "stop", params, lambda: walking_guess(skel, spb, uc0, u_stand, feet2, (0.0, 0.0), 1.0), "transition_2"
     )
@@ -162,6 +167,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     feet_y = float(uc0[6] - L3 + shift2)
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
+    progress.phase("unload")
     unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     out.phases["unload"] = unload

@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import casadi as ca
 
-_state = {"label": None, "iter": 0}
+_state = {"label": None, "iter": 0, "base": None}
 
 
 class IterationPrinter(ca.Callback):
@@ -48,13 +48,22 @@ class IterationPrinter(ca.Callback):
         return [0]
 
 
+def phase(name: str) -> None:
+    """Inside ``reporting``: the next solves belong to phase `name` (own line and count)."""
+    if _state["base"] is None:
+        return
+    if _state["iter"]:
+        sys.stderr.write("\n")
+    _state["label"], _state["iter"] = f"{_state['base']} {name}", 0
+
+
 @contextlib.contextmanager
 def reporting(label: str | None) -> Iterator[None]:
     """Print progress for the solves inside the block (label None: silent)."""
-    _state["label"], _state["iter"] = label, 0
+    _state["label"], _state["iter"], _state["base"] = label, 0, label
     try:
         yield
     finally:
         if label is not None:
             sys.stderr.write("\n")
-        _state["label"] = None
+        _state["label"] = _state["base"] = None
