@@ -270,8 +270,9 @@ def solve_carry(
     pb = carry_problem(skel, settings.numerics)
     L = settings.length
     params = {"duration": settings.duration, "box_mass": box_mass, "ankle_y": [0.0, 0.0], "step_length": L}
-    r = pb.solve(params, x0) if x0 is not None else None
-    if r is None:
+    if x0 is not None:
+        r = pb.solve(params, x0)
+    else:
         r = solve_from_seed_or_guess("carry", pb, params, lambda: _carry_guess(skel, pb, L, box_mass), exclude_seeds)
     if not r.success:
         raise SolveFailedError("carry", r)

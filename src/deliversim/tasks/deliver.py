@@ -127,9 +127,8 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     progress.phase("carry")
     carry = solve_carry(skel, settings.carry())
     L = carry.extra["step_length_m"]
-    cpb = _carry_pb(skel, settings)
     Tc = settings.carry().duration
-    uc0, duc0 = _spline_state(cpb, carry.extra["x"], Tc, 0)
+    uc0, duc0 = _spline_state(carry.problem, carry.extra["x"], Tc, 0)
 
     # Transition 1: from the lift's final state to the carrying step's first state.
     shift1 = L3 + L  # carrying frame: right ball at 0 -> one step ahead of the standing feet
@@ -182,12 +181,6 @@ def _shifted_u(u: np.ndarray, dy: float) -> np.ndarray:
     v = u.copy()
     v[[0, 6, 10]] += dy
     return v
-
-
-def _carry_pb(skel, settings):
-    from deliversim.tasks.carry import carry_problem
-
-    return carry_problem(skel, settings.carry().numerics)
 
 
 def boundary_mismatch(parts: list[Motion]) -> list[dict]:

@@ -25,6 +25,7 @@ normal forces and the friction cone (at samples, per contact point).
 
 from __future__ import annotations
 
+import hashlib
 import time
 from dataclasses import dataclass
 
@@ -432,8 +433,6 @@ class CompiledPhase:
     def structure_key(self) -> str:
         """Hash of the NLP's structure (sizes, constraint names and bounds): a stored seed
         fits this problem only when its key is equal."""
-        import hashlib
-
         h = hashlib.sha256()
         h.update(repr((self.layout.sizes, self.param_sizes, self.g_names)).encode())
         for a in (self.lbg, self.ubg, self.lbx, self.ubx):
