@@ -118,19 +118,46 @@ def test_feet_stay_put_and_swing_foot_clears_floor_between_samples(baseline, ske
         assert pos[swing, fns.point_index(n), 1].min() > 0.0, n
 
 
-def test_gait_is_not_a_shuffle(baseline):
-    """Swing-knee flexion, stance-knee flexion and hip range in the range of normal walking
-    (e.g. Winter 1991: swing knee ~60-70 deg, stance knee ~15-20 deg, hip ~40 deg);
-    carrying a box allows somewhat more stance flexion."""
+def test_gait_is_not_a_shuffle_nor_high_stepping(baseline):
+    """Against normal walking (e.g. Winter 1991: swing-knee flexion ~60-65 deg, stance knee
+    ~15-20 deg, hip range ~40-45 deg): the swing knee flexes well (a shuffle stays below
+    ~20 deg) without high-stepping (effort alone, without the discomfort term, swings it to
+    87 deg), and the hip range stays below the 93 deg of that high-stepping gait. The
+    stance knee flexes too much (~50 deg, a known limit: README, Status); here it only has
+    to yield."""
     m = baseline.motion
     deg = np.degrees(m.q)
     s = m.time / m.duration
     swing = s > TOE_OFF
     knee_l, knee_r = deg[:, 11], deg[:, 7]
-    assert knee_l[swing].max() > 40.0  # swing knee flexes well (a shuffle stays below ~20)
-    assert knee_r.max() > 5.0  # the stance knee yields
+    assert 40.0 < knee_l[swing].max() < 70.0
+    assert knee_r.max() > 5.0
     hip = np.concatenate([deg[:, 6], deg[:, 10]])
-    assert hip.max() - hip.min() > 25.0
+    assert 25.0 < hip.max() - hip.min() < 90.0
+
+
+def test_objective_is_effort_plus_leg_discomfort(baseline, skeleton):
+    """The discomfort term is what the docstring says: at the solution, raising c_j by 1
+    raises the objective by int sum_legs (q_i / (q_i^U - q_i^L))^2 dt, computed here from the
+    sampled joint angles with the trapezoid rule."""
+    import casadi as ca
+
+    from deliversim.tasks.carry import LEG_DOFS
+
+    pb = baseline.problem
+    f = ca.Function("f", [pb.nlp["x"], pb.nlp["p"]], [pb.nlp["f"]])
+    x = baseline.result.x
+    params = dict(baseline.params)
+    f0 = float(f(x, pb.pack_params(params)))
+    params["discomfort_weight"] = baseline.params["discomfort_weight"] + 1.0
+    f1 = float(f(x, pb.pack_params(params)))
+    legs = list(LEG_DOFS)
+    rng = skeleton.q_upper[legs] - skeleton.q_lower[legs]
+    m = baseline.motion
+    expected = np.trapezoid(np.sum((m.q[:, legs] / rng) ** 2, axis=1), m.time)
+    assert f1 - f0 == pytest.approx(expected, rel=1e-9)
+    assert baseline.result.objective == pytest.approx(f0, rel=1e-9)
+    assert baseline.result.effort < f0  # effort + c_j * discomfort + force regularisation
 
 
 def test_mirrored_steps_are_continuous(baseline):
@@ -196,6 +223,7 @@ def test_trend_faster_walking_larger_peak_vertical_grf(trend_cases):
         ({"step_length": 2.0}, "step length"),
         ({"step_length": 0.05}, "step length"),
         ({"weight": -5.0}, "weight"),
+        ({"discomfort": -0.1}, "discomfort"),
     ],
 )
 def test_bad_carry_settings_refused(kw, msg):

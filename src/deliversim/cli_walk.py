@@ -47,7 +47,7 @@ def _run(args, kind: str) -> int:
     return 0
 
 
-CARRY_KEYS = ("speed", "weight", "step_length")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -58,6 +58,7 @@ DELIVER_KEYS = (
     "speed",
     "steps",
     "step_length",
+    "discomfort",
     "d3",
     "h3",
     "unload_duration",
@@ -107,6 +108,8 @@ def add_walk_parsers(sub, add_outputs) -> None:
 
 
 def _walk_options(p: argparse.ArgumentParser, store: dict) -> None:
+    from deliversim.tasks.carry import C_DISCOMFORT_CARRY
+
     p.add_argument("--weight", type=float, default=80.0, metavar="N", help="box weight (N, default 80)", **store)
     p.add_argument("--speed", type=float, default=1.2, metavar="M/S", help="walking speed (m/s, default 1.2)", **store)
     p.add_argument(
@@ -115,5 +118,13 @@ def _walk_options(p: argparse.ArgumentParser, store: dict) -> None:
         default=None,
         metavar="M",
         help="step length (m; default 0.35 + 0.25 * speed)",
+        **store,
+    )
+    p.add_argument(
+        "--discomfort",
+        type=float,
+        default=C_DISCOMFORT_CARRY,
+        metavar="C_J",
+        help=f"weight of the legs' joint discomfort while carrying (default {C_DISCOMFORT_CARRY}; 0: effort only)",
         **store,
     )

@@ -16,7 +16,21 @@ The box is carried, not swung: it keeps its orientation (the forearm's absolute 
 phi, a third design variable) for the whole step, exactly, as two hands holding a box do.
 Without this the 2-D model, whose single arm chain has one redundant DOF for a hand
 position, swings the elbow by ~100 deg per step to trade angular momentum with the legs.
-Objective: eq 5.1 (normalised dynamic effort), plus the force regularisation.
+Objective: eq 5.1 (normalised dynamic effort) plus c_j times the leg joints' discomfort
+(eq 6.1's term about the standing posture, legs straight) plus the force regularisation;
+CarrySettings.discomfort = c_j, default C_DISCOMFORT_CARRY = 0.1 (as in the transitions);
+0 is eq 5.1 alone. Why (80 N, 1.2 m/s, from the automatic guess): effort alone converges
+to a high-stepping local optimum (effort 0.099, swing-knee flexion 87 deg, hip range
+93 deg; normal walking 60-65 and 40-45), a knee flexed in swing costing the torque-squared
+effort nothing. With c_j = 0.1 IPOPT finds a step of lower effort (0.085) with a 49 deg
+swing knee and an 82 deg hip range; c_j = 0.03 gives 56 deg at 0.084, but from its steps
+the start transition fails at 100 and 120 N (IPOPT: restoration failed), and 0.2 gives
+43 deg. What no c_j changes: a stance knee flexed to ~50 deg (normal 15-20). A heel-strike
+landing (the foot rolling about the heel for the first 10% of the step) lowers it to
+~45 deg (37 with the pelvis within +-10 deg), but the start transition then cannot reach
+the step's first state, whose pelvis moves faster (1.5 instead of 1.2 m/s): within
++-10 deg it stays 1 cm/s short even with twice the knots, within +-30 deg it needs twice
+the knots; so the step lands flat (issue 4).
 """
 
 from __future__ import annotations
@@ -33,6 +47,7 @@ from deliversim.motion.bspline import fit
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.tasks.contact import box_clear_of_body
 from deliversim.tasks.coordinates import foot_space_map, foot_space_of
+from deliversim.tasks.discomfort import discomfort
 from deliversim.tasks.gait import (
     MIRROR_U,
     apply_schedule,
@@ -52,18 +67,20 @@ from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
 SPEED_RANGE = (0.3, 2.0)  # m/s; above ~2 m/s people run (walk-run transition)
 STEP_RANGE = (0.3, 1.0)  # m, step length
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
+C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only), as in the transitions
+LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
 # Where a box is carried: in front of the trunk between hip and chest height. Without these
 # bounds effort is least with the box held overhead on a straight arm (no elbow or shoulder
 # moment), which nobody does with a 0.24 m box. d: forward of the hips; h: above the hips (m).
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
 # Pelvis pitch while walking: bounded as in the data file (+-30 deg; the thesis locks it at
-# 0, lifting needs it). The step's optimum is local, and the bound picks the basin: from the
-# automatic guess IPOPT finds effort 0.102 (+-30 deg; the pelvis rocks 34 deg per step),
-# 0.0795 (+-20), 0.129 (+-15), 0.0887 (+-10: pelvis rocks 9 deg, swing knee 69 instead of
-# 87 deg, the most human). But the start transition from the lift's final posture (pelvis
-# at -28 deg) has no solution into the +-10 and +-20 deg steps (IPOPT: locally infeasible,
-# end state 3-5 mm short) and the +-15 deg one is the dearest, so +-30 deg it is (issue 4).
+# 0, lifting needs it). With effort alone the bound picked the local optimum (0.102 at
+# +-30 deg, 0.0795 at +-20, 0.129 at +-15, 0.0887 at +-10), but the start transition from the
+# lift's final posture (pelvis at -28 deg) reaches none of the +-10 and +-20 deg steps: their
+# spine must leave its 0 deg limit at ~1.6 rad/s at heel strike, which the transition's
+# longer knot intervals cannot do within the control-point bounds (IPOPT: locally
+# infeasible, end state 3-5 mm short).
 PELVIS_TILT_BOUND = np.radians(30.0)
 
 
@@ -86,11 +103,13 @@ def carry_numerics() -> Numerics:
 
 @dataclass(frozen=True)
 class CarrySettings:
-    """One carrying step: speed (m/s), step length (m; None = default_step_length), box weight (N)."""
+    """One carrying step: speed (m/s), step length (m; None = default_step_length), box
+    weight (N), discomfort = c_j, the weight of the legs' joint discomfort (0: effort only)."""
 
     speed: float = 1.2
     weight: float = 80.0
     step_length: float | None = None
+    discomfort: float = C_DISCOMFORT_CARRY
     numerics: Numerics = field(default_factory=carry_numerics)
 
     @property
@@ -105,6 +124,7 @@ class CarrySettings:
         _check_range("speed", self.speed, *SPEED_RANGE, "m/s", lo_open=True)
         _check_range("weight", self.weight, *WEIGHT_RANGE, "N")
         _check_range("step length", self.length, *STEP_RANGE, "m")
+        _check_range("discomfort weight", self.discomfort, 0.0, 10.0, "")
         cadence = 60.0 * self.speed / self.length
         if not 60.0 <= cadence <= 150.0:
             raise UsageError(
@@ -148,9 +168,11 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
 
 @lru_cache(maxsize=4)
 def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
-    """The compiled step. Parameters: duration, box_mass, ankle_y (unused), step_length."""
+    """The compiled step. Parameters: duration, box_mass, ankle_y (unused), step_length,
+    discomfort_weight (c_j)."""
     pb = walking_phase(skel, numerics)
     L = pb.param("step_length")
+    c_j = pb.param("discomfort_weight")
     right = apply_schedule(pb, "r", [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")], 0.0)
     left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], -L)
     left[-1, :] = True  # touch-down at s = 1 (flat there, by symmetry with the right at s = 0)
@@ -191,6 +213,7 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[keep])
     hold_box(pb)
     limit_pelvis_tilt(pb)
+    pb.add_objective(c_j * discomfort(pb, np.zeros(14), LEG_DOFS))
     return pb.build()
 
 
@@ -269,7 +292,13 @@ def solve_carry(
     box_mass = settings.weight / skel.gravity
     pb = carry_problem(skel, settings.numerics)
     L = settings.length
-    params = {"duration": settings.duration, "box_mass": box_mass, "ankle_y": [0.0, 0.0], "step_length": L}
+    params = {
+        "duration": settings.duration,
+        "box_mass": box_mass,
+        "ankle_y": [0.0, 0.0],
+        "step_length": L,
+        "discomfort_weight": settings.discomfort,
+    }
     if x0 is not None:
         r = pb.solve(params, x0)
     else:

@@ -20,7 +20,14 @@ from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.tasks import progress
-from deliversim.tasks.carry import TOE_OFF, CarrySettings, solve_carry, to_walking_motion, walking_guess
+from deliversim.tasks.carry import (
+    C_DISCOMFORT_CARRY,
+    TOE_OFF,
+    CarrySettings,
+    solve_carry,
+    to_walking_motion,
+    walking_guess,
+)
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.gait import mirror_forces
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
@@ -39,8 +46,9 @@ MIRROR = np.array([0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 6, 7, 8, 9])
 @dataclass(frozen=True)
 class DeliverySettings:
     """Inputs of a delivery: the lift (box from (d1, h1) to (d2, h2) in lift_duration), the
-    walk (speed, steps, step_length None = default), the unload (box to (d3, h3) relative
-    to the feet in unload_duration) and the box weight (N)."""
+    walk (speed, steps, step_length None = default, discomfort = c_j of the carrying step),
+    the unload (box to (d3, h3) relative to the feet in unload_duration) and the box
+    weight (N)."""
 
     weight: float = 80.0
     d1: float = 0.5
@@ -51,6 +59,7 @@ class DeliverySettings:
     speed: float = 1.2
     steps: int = 2
     step_length: float | None = None
+    discomfort: float = C_DISCOMFORT_CARRY
     d3: float = 0.5
     h3: float = 0.3
     unload_duration: float = 1.0
@@ -59,7 +68,7 @@ class DeliverySettings:
         return LiftSettings(self.d1, self.h1, self.d2, self.h2, self.weight, self.lift_duration)
 
     def carry(self) -> CarrySettings:
-        return CarrySettings(self.speed, self.weight, self.step_length)
+        return CarrySettings(self.speed, self.weight, self.step_length, self.discomfort)
 
     def unload(self) -> LiftSettings:
         return LiftSettings(self.d2, self.h2, self.d3, self.h3, self.weight, self.unload_duration)

@@ -22,11 +22,9 @@ from __future__ import annotations
 from dataclasses import replace
 from functools import lru_cache
 
-import casadi as ca
-import numpy as np
-
 from deliversim.model.skeleton import ACTUATED_DOFS, Skeleton
 from deliversim.tasks.carry import TOE_OFF, carry_numerics, hold_box, walking_phase
+from deliversim.tasks.discomfort import discomfort
 from deliversim.tasks.gait import apply_schedule, boundary_equal, contact_mask, end_entries, end_values, fix_ctrl
 from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.settings import Numerics
@@ -47,15 +45,6 @@ START_HEEL_OFF = 0.7
 def transition_numerics() -> Numerics:
     """As for carrying (13 control points, 21 samples, force regularisation 1e-2)."""
     return replace(carry_numerics(), max_iter=1500)
-
-
-def _discomfort(pb, q_hat) -> ca.SX:
-    skel = pb.skel
-    act = list(ACTUATED_DOFS)
-    rng = skel.q_upper[act] - skel.q_lower[act]
-    S = pb.num.n_samples
-    dev = (pb.q[:, act] - ca.repmat(q_hat[act].T, S, 1)) / ca.DM(np.tile(rng, (S, 1)))
-    return pb.trapezoid(ca.sum2(dev**2))
 
 
 @lru_cache(maxsize=4)
@@ -96,5 +85,5 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     hold_box(pb, band=False)
     q_hat = 0.5 * (pb.q[0, :] + pb.q[-1, :]).T
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
-    pb.add_objective(C_DISCOMFORT * _discomfort(pb, q_hat))
+    pb.add_objective(C_DISCOMFORT * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
