@@ -43,10 +43,32 @@ DELIVERIES = [
 ]
 
 
-def store(o: PhaseOutcome, case: str) -> None:
+POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations (tests/test_seeds.py: 10)
+
+
+def polished(o: PhaseOutcome):
+    """The solve, re-solved from itself until IPOPT confirms it within POLISH_ITERATIONS
+    (at most 3 times): on a flat optimum (the 1.4 m/s step) IPOPT stops at points from
+    which a re-solve still takes 15 iterations."""
     r = o.result
+    for _ in range(3):
+        again = o.problem.solve(o.params, r.x, lam=(r.lam_x, r.lam_g), start=r.start)
+        if not again.success:
+            break
+        r = again
+        if r.iterations <= POLISH_ITERATIONS:
+            break
+    return r
+
+
+def store(o: PhaseOutcome, case: str) -> None:
+    r = polished(o)
     path = seeds.save(o.seed_kind, case, o.problem, o.params, r)
-    print(f"  {o.seed_kind:<18} {case:<10} {r.iterations:5d} it {r.wall_time:6.1f} s  from {r.start} -> {path.name}")
+    first = o.result
+    print(
+        f"  {o.seed_kind:<18} {case:<10} {first.iterations:5d} it {first.wall_time:6.1f} s  from {first.start}"
+        f" (re-solve {r.iterations} it) -> {path.name}"
+    )
 
 
 def main() -> None:

@@ -3,9 +3,12 @@
 Design variables: the joint profiles (foot-space splines) and the duration T. Objective
 eq 6.1: c_e * effort + c_j * joint discomfort, the discomfort being
 sum_i int ((q_i - q_hat_i) / (q_i^U - q_i^L))^2 dt over the actuated joints with q_hat the
-mean of the initial and final joint angles. C_EFFORT = 1 and C_DISCOMFORT = 0.1 (the thesis
-gives no values): effort stays the main criterion, discomfort breaks its tie with
-awkward intermediate postures; both terms are O(0.1) per second here.
+mean of the initial and final joint angles. C_EFFORT = C_DISCOMFORT = 1 (the thesis gives
+no values). With c_j = 0.1 the start step, which must reach walking speed from standing in
+one step, flings the swing leg and the arm to their limits for momentum (knee 120 deg, hip
+97 deg flexion, shoulder -175 deg; effort 0.119); with 0.3 the knee peaks at 69 deg and
+the shoulder still at -169; with 1 at 47 deg (hip 57, shoulder -99) for an effort of
+0.201 (80 N, 1.2 m/s).
 
 'start' (lift -> carry): both feet flat at the start; the right foot shifts its weight
 off [0, 0.4], swings (0.4, 1) and lands one step length ahead; the left foot stays flat
@@ -30,7 +33,7 @@ from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.settings import Numerics
 
 C_EFFORT = 1.0
-C_DISCOMFORT = 0.1
+C_DISCOMFORT = 1.0
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
 # Gait initiation: both feet stay down for the first START_TOE_OFF of the step: standing
 # with the feet together, the body must first get its centre of mass moving forward (the
