@@ -6,8 +6,8 @@ Every seed comes from IPOPT on the current problems, each solve starting from th
 seed already stored (old ones whose structure still fits included; --fresh deletes them
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
-neighbours, then the whole default delivery and three more (100 N, 120 N, 80 N at
-1.0 m/s), whose transitions and unload become seeds too. Prints each solve's start and
+neighbours, then the whole default delivery and four more (100 and 120 N; 80 N at 1.0
+and 1.3 m/s), whose transitions and unload become seeds too. Prints each solve's start and
 iterations. Takes a few minutes; run it after any change to a problem's structure
 (tests/test_seeds.py says when).
 """
@@ -33,13 +33,15 @@ CARRY_CASES = [
     ("80N_1.3", 80.0, 1.3),
     ("80N_1.4", 80.0, 1.4),
 ]
-# The 160 N and the 1.4 m/s deliveries are not among them: their start transitions have no
-# solution (README, Status).
+# The 1.4 m/s delivery is not among them: its start transition has no solution (README,
+# Status). Nor is 160 N: tests/test_deliver.py solves it from the 120 N seeds (its own
+# transition optimum is so flat that a re-solve from it takes ~20 iterations).
 DELIVERIES = [
     ("80N", DeliverySettings()),
     ("100N", DeliverySettings(weight=100.0)),
     ("120N", DeliverySettings(weight=120.0)),
     ("80N_1.0", DeliverySettings(speed=1.0)),
+    ("80N_1.3", DeliverySettings(speed=1.3)),
 ]
 
 
@@ -47,17 +49,15 @@ POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations
 
 
 def polished(o: PhaseOutcome):
-    """The solve, re-solved from itself until IPOPT confirms it within POLISH_ITERATIONS
-    (at most 3 times): on a flat optimum (the 1.4 m/s step) IPOPT stops at points from
-    which a re-solve still takes 15 iterations."""
+    """A point of the solve from which a re-solve takes at most POLISH_ITERATIONS: on a flat
+    optimum (the 1.4 m/s step) IPOPT stops at points from which a re-solve still takes 15
+    iterations, so it is re-solved from where it stopped (at most 4 times)."""
     r = o.result
-    for _ in range(3):
+    for _ in range(4):
         again = o.problem.solve(o.params, r.x, lam=(r.lam_x, r.lam_g), start=r.start)
-        if not again.success:
+        if not again.success or again.iterations <= POLISH_ITERATIONS:
             break
         r = again
-        if r.iterations <= POLISH_ITERATIONS:
-            break
     return r
 
 
@@ -67,7 +67,7 @@ def store(o: PhaseOutcome, case: str) -> None:
     first = o.result
     print(
         f"  {o.seed_kind:<18} {case:<10} {first.iterations:5d} it {first.wall_time:6.1f} s  from {first.start}"
-        f" (re-solve {r.iterations} it) -> {path.name}"
+        f"{' (polished)' if r is not first else ''} -> {path.name}"
     )
 
 

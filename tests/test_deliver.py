@@ -72,6 +72,16 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
     assert np.abs(out.motion.qd[-1]).max() < 1e-6
 
 
+def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery):
+    """160 N (thesis section 5.3's heavy case) through all five phases, warm-started from
+    the 120 N seeds; the heavier box needs a larger peak elbow torque over the delivery."""
+    heavy = solve_delivery(skeleton, DeliverySettings(weight=160.0))
+    _check_delivery(heavy)
+    for name in ("transition_1", "transition_2", "unload"):
+        assert "120N" in heavy.phases[name].result.start, heavy.phases[name].result.start
+    assert heavy.motion.peak_torques()["elbow"] > 1.2 * delivery.motion.peak_torques()["elbow"]
+
+
 @pytest.mark.slow
 def test_delivery_without_seeds_converges(skeleton, monkeypatch):
     from deliversim.tasks import seeds
@@ -79,4 +89,4 @@ def test_delivery_without_seeds_converges(skeleton, monkeypatch):
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
     out = solve_delivery(skeleton, DeliverySettings())
     _check_delivery(out)
-    assert all(o.result.start == "guess" for o in out.phases.values())
+    assert all(o.result.start.startswith("guess") for o in out.phases.values())

@@ -35,6 +35,7 @@ PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s,
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"
 HOMOTOPY_STEPS = 4  # warm-started solves from a seed's parameters to the requested ones
+FEASIBLE = 1e-6  # a failed solve this close to feasible is restarted once from where it stopped
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,8 @@ def solve_from_seed_or_guess(
 ) -> SolveResult:
     """Warm start from the nearest seed; if that fails, walk from the seed's parameters to
     these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
-    guess() (a callable returning x0). kw go to CompiledPhase.solve. The result's
+    guess() (a callable returning x0), restarting once from where that solve stopped if it
+    stopped feasible but unconfirmed. kw go to CompiledPhase.solve. The result's
     iterations and wall_time count every attempt; its start says which path gave it."""
     seed = nearest(phase, pb, params, exclude)
     spent = [0, 0.0]
@@ -112,7 +114,13 @@ def solve_from_seed_or_guess(
         if r.success:
             return total(replace(r, start=f"{name}, {HOMOTOPY_STEPS} homotopy steps"))
     r = attempt(params, guess())
-    return total(replace(r, start="guess" if seed is None else "guess (the seed failed)"))
+    start = "guess" if seed is None else "guess (the seed failed)"
+    if not r.success and r.max_violation <= FEASIBLE:
+        # IPOPT stopped at a feasible point without confirming it (numerical trouble in the
+        # step computation, say): one restart from there, with its multipliers.
+        r = attempt(params, r.x, (r.lam_x, r.lam_g), start)
+        start += ", restarted once"
+    return total(replace(r, start=start))
 
 
 def save(phase: str, case: str, pb: CompiledPhase, params: dict, r: SolveResult, directory: Path = SEED_DIR) -> Path:
