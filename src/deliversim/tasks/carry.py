@@ -18,14 +18,15 @@ Without this the 2-D model, whose single arm chain has one redundant DOF for a h
 position, swings the elbow by ~100 deg per step to trade angular momentum with the legs.
 Objective: eq 5.1 (normalised dynamic effort) plus c_j times the leg joints' discomfort
 (eq 6.1's term about the standing posture, legs straight) plus the force regularisation;
-CarrySettings.discomfort = c_j, default C_DISCOMFORT_CARRY = 0.1 (as in the transitions);
-0 is eq 5.1 alone. Why (80 N, 1.2 m/s, from the automatic guess): effort alone converges
-to a high-stepping local optimum (effort 0.099, swing-knee flexion 87 deg, hip range
-93 deg; normal walking 60-65 and 40-45), a knee flexed in swing costing the torque-squared
-effort nothing. With c_j = 0.1 IPOPT finds a step of lower effort (0.085) with a 49 deg
-swing knee and an 82 deg hip range; c_j = 0.03 gives 56 deg at 0.084, but from its steps
-the start transition fails at 100 and 120 N (IPOPT: restoration failed), and 0.2 gives
-43 deg. What no c_j changes: a stance knee flexed to ~50 deg (normal 15-20). A heel-strike
+CarrySettings.discomfort = c_j, default C_DISCOMFORT_CARRY = 0.1 (the transitions use 1,
+which here makes a shuffle); 0 is eq 5.1 alone. Why (80 N, 1.2 m/s, from the automatic
+guess): effort alone converges to a high-stepping local optimum (effort 0.099, swing-knee
+flexion 87 deg, hip range 93 deg; normal walking 60-65 and 40-45), a knee flexed in swing
+costing the torque-squared effort nothing. With c_j = 0.1 IPOPT finds a step of lower
+effort (0.085) with a 49 deg swing knee and an 82 deg hip range; c_j = 0.03 gives 56 deg
+at 0.084, but from its steps the start transition fails at 100 and 120 N (IPOPT:
+restoration failed); 0.2 gives 43 deg and 1.0 a 23 deg shuffle.
+What no c_j changes: a stance knee flexed to ~50 deg (normal 15-20). A heel-strike
 landing (the foot rolling about the heel for the first 10% of the step) lowers it to
 ~45 deg (37 with the pelvis within +-10 deg), but the start transition then cannot reach
 the step's first state, whose pelvis moves faster (1.5 instead of 1.2 m/s): within
@@ -67,7 +68,7 @@ from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
 SPEED_RANGE = (0.3, 2.0)  # m/s; above ~2 m/s people run (walk-run transition)
 STEP_RANGE = (0.3, 1.0)  # m, step length
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
-C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only), as in the transitions
+C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
 # Where a box is carried: in front of the trunk between hip and chest height. Without these
