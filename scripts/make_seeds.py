@@ -7,7 +7,7 @@ seed already stored (old ones whose structure still fits included; --fresh delet
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
 neighbours, then the whole default delivery and four more (100 and 120 N; 80 N at 1.0
-and 1.3 m/s), whose transitions and unload become seeds too. Prints each solve's start and
+1.3 and 1.4 m/s), whose transitions and unload become seeds too. Prints each solve's start and
 iterations. Takes a few minutes; run it after any change to a problem's structure
 (tests/test_seeds.py says when).
 """
@@ -33,15 +33,14 @@ CARRY_CASES = [
     ("80N_1.3", 80.0, 1.3),
     ("80N_1.4", 80.0, 1.4),
 ]
-# The 1.4 m/s delivery is not among them: its start transition has no solution (README,
-# Status). Nor is 160 N: tests/test_deliver.py solves it from the 120 N seeds (its own
-# transition optimum is so flat that a re-solve from it takes ~20 iterations).
+# 160 N is not among them: tests/test_deliver.py solves it from the 120 N seeds.
 DELIVERIES = [
     ("80N", DeliverySettings()),
     ("100N", DeliverySettings(weight=100.0)),
     ("120N", DeliverySettings(weight=120.0)),
     ("80N_1.0", DeliverySettings(speed=1.0)),
     ("80N_1.3", DeliverySettings(speed=1.3)),
+    ("80N_1.4", DeliverySettings(speed=1.4)),
 ]
 
 

@@ -136,6 +136,16 @@ def test_gait_is_not_a_shuffle_nor_high_stepping(baseline):
     assert 25.0 < hip.max() - hip.min() < 90.0
 
 
+def test_pelvis_and_trunk_sway_as_little_as_in_normal_walking(baseline, skeleton):
+    """Pelvis pitch range <= 4 deg and trunk (pelvis + spine) range <= 5 deg over the step,
+    between the samples too (the bound is on the control points)."""
+    for q in (baseline.motion.q, _dense(skeleton, baseline)[1]):
+        pelvis, trunk = np.degrees(q[:, 2]), np.degrees(q[:, 2] + q[:, 3])
+        assert np.ptp(pelvis) <= 4.0 + 1e-6
+        assert np.ptp(trunk) <= 5.0 + 1e-6
+        assert np.ptp(np.degrees(q[:, 3])) > 1.0  # the spine still moves
+
+
 def test_objective_is_effort_plus_leg_discomfort(baseline, skeleton):
     """The discomfort term is what the docstring says: at the solution, raising c_j by 1
     raises the objective by int sum_legs (q_i / (q_i^U - q_i^L))^2 dt, computed here from the
@@ -186,9 +196,23 @@ def test_trend_cases_converge_from_other_seeds(trend_cases):
         assert f"carry__{case[0]}N_{case[1]}" not in o.result.start
 
 
-def test_trend_heavier_box_larger_elbow_torque(trend_cases):
-    heavy, light = (trend_cases[(w, 1.2)].motion.peak_torques()["elbow"] for w in ("160", "80"))
-    assert heavy > 1.2 * light
+def test_trend_heavier_box_larger_elbow_torque_and_the_shoulder_carries_it(trend_cases, skeleton):
+    """Thesis trend: a heavier box, a larger peak elbow torque. The box is held close and
+    high with the hand above the elbow (its weight passes through the elbow), so the peak
+    is the elbow's heel-strike transient, and the box's weight is carried at the shoulder:
+    over the step the mean shoulder torque changes by the box weight's static moment
+    (weight times the mean fore-aft lever shoulder -> hand), within 10%."""
+    motions = {w: trend_cases[(w, 1.2)].motion for w in ("160", "80")}
+    heavy, light = (motions[w].peak_torques()["elbow"] for w in ("160", "80"))
+    assert heavy > light + 5.0  # N m, far beyond the solver's tolerances
+
+    def mean_shoulder_and_box_moment(m):
+        P = m.points()
+        lever = np.trapezoid(P["hand"][:, 0] - P["shoulder"][:, 0], m.time) / m.duration
+        return np.trapezoid(m.tau[:, 4], m.time) / m.duration, m.box_mass[0] * skeleton.gravity * lever
+
+    (tau_h, mom_h), (tau_l, mom_l) = (mean_shoulder_and_box_moment(motions[w]) for w in ("160", "80"))
+    assert -(tau_h - tau_l) == pytest.approx(mom_h - mom_l, rel=0.1)
 
 
 def test_box_is_carried_level_and_at_its_offset(baseline, skeleton):

@@ -79,7 +79,9 @@ def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, deliver
     _check_delivery(heavy)
     for name in ("transition_1", "transition_2", "unload"):
         assert "120N" in heavy.phases[name].result.start, heavy.phases[name].result.start
-    assert heavy.motion.peak_torques()["elbow"] > 1.2 * delivery.motion.peak_torques()["elbow"]
+    peak_heavy, peak_light = heavy.motion.peak_torques(), delivery.motion.peak_torques()
+    assert peak_heavy["elbow"] > peak_light["elbow"] + 5.0  # N m, far beyond the solver's tolerances
+    assert peak_heavy["shoulder"] > peak_light["shoulder"] + 5.0  # the shoulder carries the box (tests/test_carry.py)
 
 
 @pytest.mark.slow

@@ -62,7 +62,7 @@ def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     assert seeded.result.start.startswith("seed carry__") and "80N_1.2" not in seeded.result.start
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
     cold = solve_carry(skeleton, CarrySettings())
-    assert cold.result.start == "guess"
+    assert cold.result.start.startswith("guess (first solved with the stance knee capped at 30 deg")
     assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-3)
 

@@ -20,23 +20,32 @@ Objective: eq 5.1 (normalised dynamic effort) plus c_j times the leg joints' dis
 (eq 6.1's term about the standing posture, legs straight) plus the force regularisation;
 CarrySettings.discomfort = c_j, default C_DISCOMFORT_CARRY = 0.1 (the transitions use 1,
 which here makes a shuffle); 0 is eq 5.1 alone. Why (80 N, 1.2 m/s, from the automatic
-guess): effort alone converges to a high-stepping local optimum (effort 0.099, swing-knee
-flexion 87 deg, hip range 93 deg; normal walking 60-65 and 40-45), a knee flexed in swing
-costing the torque-squared effort nothing. With c_j = 0.1 IPOPT finds a step of lower
+guess, measured with the pelvis and trunk free): effort alone converges to a
+high-stepping local optimum (effort 0.099, swing-knee flexion 87 deg, hip range 93 deg;
+normal walking 60-65 and 40-45), a knee flexed in swing costing the torque-squared effort
+nothing. With c_j = 0.1 IPOPT finds a step of lower
 effort (0.085) with a 49 deg swing knee and an 82 deg hip range; c_j = 0.03 gives 56 deg
 at 0.084, but from its steps the start transition fails at 100 and 120 N (IPOPT:
 restoration failed); 0.2 gives 43 deg and 1.0 a 23 deg shuffle.
-What no c_j changes: a stance knee flexed to ~50 deg (normal 15-20). A heel-strike
-landing (the foot rolling about the heel for the first 10% of the step) lowers it to
-~45 deg (37 with the pelvis within +-10 deg), but the start transition then cannot reach
-the step's first state, whose pelvis moves faster (1.5 instead of 1.2 m/s): within
-+-10 deg it stays 1 cm/s short even with twice the knots, within +-30 deg it needs twice
-the knots; so the step lands flat (issue 4).
+Upper body: the pelvis pitch stays within PELVIS_ROCK and the trunk's absolute pitch
+within TRUNK_ROCK of their heel-strike values (ranges <= 4 and 5 deg, as in normal
+walking; their means are free). Without them the nearly free spine rocks the pelvis by
+20-25 deg and pitches the trunk at ~130 deg/s at heel strike, a step that the start
+transition cannot reach from standing at 1.0 and 1.3 m/s.
+What none of this changes: the stance knee flexes to ~50 deg in loading (normal 15-20),
+the landing being absorbed by the knee. It is the effort's optimum here, not a bad basin
+(from a step solved with the stance knee capped at 30 deg IPOPT returns to it), nor the
+ankle's 20 deg dorsiflexion limit (35 deg gives the same) nor the force regularisation
+(1e-4 gives the same); a cap at 40 / 30 deg raises the objective by 10 / 41%. A
+heel-strike landing (the foot rolling about the heel for the first 10% of the step)
+lowered it by ~5 deg in a prototype (with the pelvis free), but the start transition then
+could not reach the step's first state (pelvis at 1.5 instead of 1.2 m/s); so the step
+lands flat (issue 4).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -83,6 +92,24 @@ BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
 # longer knot intervals cannot do within the control-point bounds (IPOPT: locally
 # infeasible, end state 3-5 mm short).
 PELVIS_TILT_BOUND = np.radians(30.0)
+# How far the pelvis pitch may move in a step from its value at heel strike (its mean is
+# free): +-2 deg, a range of at most 4 deg, as in normal walking (Winter 1991: ~4 deg). The
+# spine torque is nearly free in the normalised effort (Table 2.4's +-500 N m), so without
+# this the step rocks the pelvis by 20-25 deg against the spine to widen the hips' reach
+# for 2% less objective (80 N, 1.2 m/s: 0.1023 vs 0.1043).
+PELVIS_ROCK = np.radians(2.0)
+# The same for the trunk's absolute pitch (pelvis + spine): normal walking pitches the
+# trunk by a few degrees a stride (~3 deg, Thorstensson et al. 1984). Without it the
+# trunk pitches forward at ~130 deg/s at heel strike (the spine absorbing the landing),
+# which the start transition cannot reach from standing at 1.0 and 1.3 m/s (IPOPT:
+# infeasible; with those rates set to 0 it solves).
+TRUNK_ROCK = np.radians(2.5)
+# The cold start first solves the step with the stance knee capped at this flexion (rad),
+# then releases the cap from there (a homotopy in the constraint): straight from the
+# kinematic guess IPOPT does not converge in 1500 iterations (80 N, 1.2 m/s), through the
+# cap it takes ~150 + ~800 and ends at the same optimum as a restarted uncapped solve.
+COLD_STANCE_KNEE_CAP = np.radians(30.0)
+NO_CAP = np.pi  # beyond the knee's range (120 deg): the constraint is inactive
 
 
 def default_step_length(speed: float) -> float:
@@ -170,7 +197,8 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
 @lru_cache(maxsize=4)
 def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     """The compiled step. Parameters: duration, box_mass, ankle_y (unused), step_length,
-    discomfort_weight (c_j)."""
+    discomfort_weight (c_j), stance_knee_cap (rad: bound on the right knee's flexion while its
+    foot is flat; NO_CAP except in the first solve of a cold start)."""
     pb = walking_phase(skel, numerics)
     L = pb.param("step_length")
     c_j = pb.param("discomfort_weight")
@@ -214,6 +242,12 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[keep])
     hold_box(pb)
     limit_pelvis_tilt(pb)
+    rot = pb.coords.names.index("global_rot")
+    pb.constrain("pelvis_rock", pb.C[1:, rot] - pb.C[0, rot], -PELVIS_ROCK, PELVIS_ROCK)
+    trunk = pb.C[:, rot] + pb.C[:, rot + 1]  # global_rot + spine
+    pb.constrain("trunk_rock", trunk[1:] - trunk[0], -TRUNK_ROCK, TRUNK_ROCK)
+    flat = [i for i in range(S) if i / (S - 1) <= HEEL_OFF]  # the right foot flat
+    pb.constrain("stance_knee_cap", pb.q[flat, 7] - pb.param("stance_knee_cap"), -np.inf, 0.0)
     pb.add_objective(c_j * discomfort(pb, np.zeros(14), LEG_DOFS))
     return pb.build()
 
@@ -299,11 +333,29 @@ def solve_carry(
         "ankle_y": [0.0, 0.0],
         "step_length": L,
         "discomfort_weight": settings.discomfort,
+        "stance_knee_cap": NO_CAP,
     }
     if x0 is not None:
         r = pb.solve(params, x0)
     else:
-        r = solve_from_seed_or_guess("carry", pb, params, lambda: _carry_guess(skel, pb, L, box_mass), exclude_seeds)
+        capped = []
+
+        def guess() -> np.ndarray:
+            """The kinematic guess, solved with the stance knee capped (COLD_STANCE_KNEE_CAP)."""
+            x_kin = _carry_guess(skel, pb, L, box_mass)
+            capped.append(pb.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess"))
+            return capped[0].x if capped[0].success else x_kin
+
+        r = solve_from_seed_or_guess("carry", pb, params, guess, exclude_seeds)
+        if capped:
+            c = capped[0]
+            r = replace(
+                r,
+                iterations=r.iterations + c.iterations,
+                wall_time=r.wall_time + c.wall_time,
+                start=f"{r.start} (first {'solved' if c.success else 'failed'} with the stance knee capped at "
+                f"{np.degrees(COLD_STANCE_KNEE_CAP):.0f} deg, {c.iterations} it)",
+            )
     if not r.success:
         raise SolveFailedError("carry", r)
     out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry", pb, params)
