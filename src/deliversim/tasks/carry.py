@@ -96,7 +96,7 @@ PELVIS_TILT_BOUND = np.radians(30.0)
 # free): +-2 deg, a range of at most 4 deg, as in normal walking (Winter 1991: ~4 deg). The
 # spine torque is nearly free in the normalised effort (Table 2.4's +-500 N m), so without
 # this the step rocks the pelvis by 20-25 deg against the spine to widen the hips' reach
-# for 2% less objective (80 N, 1.2 m/s: 0.1023 vs 0.1043).
+# for 2% less objective (80 N, 1.2 m/s, trunk unbounded: 0.1023 vs 0.1043).
 PELVIS_ROCK = np.radians(2.0)
 # The same for the trunk's absolute pitch (pelvis + spine): normal walking pitches the
 # trunk by a few degrees a stride (~3 deg, Thorstensson et al. 1984). Without it the
