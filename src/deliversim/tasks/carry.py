@@ -38,9 +38,11 @@ the landing being absorbed by the knee. It is the effort's optimum here, not a b
 ankle's 20 deg dorsiflexion limit (35 deg gives the same) nor the force regularisation
 (1e-4 gives the same); a cap at 40 / 30 deg raises the objective by 10 / 41%. A
 heel-strike landing (the foot rolling about the heel for the first 10% of the step)
-lowered it by ~5 deg in a prototype (with the pelvis free), but the start transition then
-could not reach the step's first state (pelvis at 1.5 instead of 1.2 m/s); so the step
-lands flat (issue 4).
+lowered it by ~5 deg in a prototype (with the pelvis free), but with no impact in the
+model (positions and velocities are continuous through touch-down) the swing foot must
+then arrive already rotating toes-down at ~13 rad/s (prototype), which the start
+transition, with its twice longer knot intervals, cannot produce; so the step lands
+flat, the foot at rest (issue 4). A heel strike needs an impact map at touch-down.
 """
 
 from __future__ import annotations
