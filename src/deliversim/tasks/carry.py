@@ -107,9 +107,11 @@ PELVIS_ROCK = np.radians(2.0)
 # infeasible; with those rates set to 0 it solves).
 TRUNK_ROCK = np.radians(2.5)
 # The cold start first solves the step with the stance knee capped at this flexion (rad),
-# then releases the cap from there (a homotopy in the constraint): straight from the
-# kinematic guess IPOPT does not converge in 1500 iterations (80 N, 1.2 m/s), through the
-# cap it takes ~150 + ~800 and ends at the same optimum as a restarted uncapped solve.
+# then releases the cap from there, primal and dual (a homotopy in the constraint):
+# straight from the kinematic guess IPOPT does not converge in 1500 iterations (80 N,
+# 1.2 m/s); through the cap it takes 148 + 44 (788 if released without the multipliers)
+# and ends at the same optimum as a restarted uncapped solve (objective 0.1173; a cap at
+# 40 or 50 deg ends at 0.1464).
 COLD_STANCE_KNEE_CAP = np.radians(30.0)
 NO_CAP = np.pi  # beyond the knee's range (120 deg): the constraint is inactive
 
@@ -342,11 +344,13 @@ def solve_carry(
     else:
         capped = []
 
-        def guess() -> np.ndarray:
-            """The kinematic guess, solved with the stance knee capped (COLD_STANCE_KNEE_CAP)."""
+        def guess():
+            """The kinematic guess, solved with the stance knee capped (COLD_STANCE_KNEE_CAP):
+            (x, multipliers) of that solve, or the kinematic x if it failed."""
             x_kin = _carry_guess(skel, pb, L, box_mass)
-            capped.append(pb.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess"))
-            return capped[0].x if capped[0].success else x_kin
+            c = pb.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess")
+            capped.append(c)
+            return (c.x, (c.lam_x, c.lam_g)) if c.success else x_kin
 
         r = solve_from_seed_or_guess("carry", pb, params, guess, exclude_seeds)
         if capped:

@@ -84,8 +84,9 @@ def solve_from_seed_or_guess(
 ) -> SolveResult:
     """Warm start from the nearest seed; if that fails, walk from the seed's parameters to
     these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
-    guess() (a callable returning x0), restarting once from where that solve stopped if it
-    stopped feasible but unconfirmed. kw go to CompiledPhase.solve. The result's
+    guess() (a callable returning x0, or (x0, (lam_x, lam_g)) to start from multipliers
+    too), restarting once from where that solve stopped if it stopped feasible but
+    unconfirmed. kw go to CompiledPhase.solve. The result's
     iterations and wall_time count every attempt; its start says which path gave it."""
     seed = nearest(phase, pb, params, exclude)
     spent = [0, 0.0]
@@ -113,7 +114,9 @@ def solve_from_seed_or_guess(
             x, lam = r.x, (r.lam_x, r.lam_g)
         if r.success:
             return total(replace(r, start=f"{name}, {HOMOTOPY_STEPS} homotopy steps"))
-    r = attempt(params, guess())
+    g = guess()
+    x0, lam = g if isinstance(g, tuple) else (g, None)
+    r = attempt(params, x0, lam)
     start = "guess" if seed is None else "guess (the seed failed)"
     if not r.success and r.max_violation <= FEASIBLE:
         # IPOPT stopped at a feasible point without confirming it (numerical trouble in the
