@@ -8,7 +8,12 @@ no values). With c_j = 0.1 the start step, which must reach walking speed from s
 one step, flings the swing leg and the arm to their limits for momentum (knee 120 deg, hip
 97 deg flexion, shoulder -175 deg; effort 0.119); with 0.3 the knee peaks at 69 deg and
 the shoulder still at -169; with 1 at 47 deg (hip 57, shoulder -99) for an effort of
-0.201 (80 N, 1.2 m/s).
+0.201 (80 N, 1.2 m/s; into today's carrying step, whose trunk sways less: knee 43 deg,
+effort 0.174). Still, the start step swings the box up to head height and turns it by
+~130 deg (shoulder to -149 deg) for momentum: keeping the box's path within 15 cm of its
+start and end offsets and its turn within 45 deg costs 26% more effort at 1.2 m/s and
+leaves 1.4 m/s without a solution. Reaching walking speed from standing in one step
+needs that swing; a two-step gait initiation might not (issue 4).
 
 'start' (lift -> carry): both feet flat at the start; the right foot shifts its weight
 off [0, 0.4], swings (0.4, 1) and lands one step length ahead; the left foot stays flat
