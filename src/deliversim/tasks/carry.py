@@ -82,9 +82,13 @@ TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
-# Where a box is carried: in front of the trunk between hip and chest height. Without these
-# bounds effort is least with the box held overhead on a straight arm (no elbow or shoulder
+# Where a box is carried: in front of the trunk, up to shoulder height. Without these bounds
+# effort is least with the box held overhead on a straight arm (no elbow or shoulder
 # moment), which nobody does with a 0.24 m box. d: forward of the hips; h: above the hips (m).
+# The optimum sits at d = 0.20, h = 0.40: the box's centre 5.5 cm above the shoulder (trunk
+# link 0.345 m), the hand over the elbow and the box in front of the face. With h <= 0.225
+# (the box's top at the shoulders) the step costs 3% more, but the start transition then
+# drives the elbow and the shoulder to their torque limits for both 80 and 160 N (issue 4).
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
 # Pelvis pitch while walking: bounded as in the data file (+-30 deg; the thesis locks it at
 # 0, lifting needs it). With effort alone the bound picked the local optimum (0.102 at
