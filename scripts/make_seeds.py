@@ -6,9 +6,9 @@ Every seed comes from IPOPT on the current problems, each solve starting from th
 seed already stored (old ones whose structure still fits included; --fresh deletes them
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
-neighbours, then the whole default delivery and four more (100 and 120 N; 80 N at 1.0
-1.3 and 1.4 m/s), whose transitions and unload become seeds too. Prints each solve's start and
-iterations. Takes a few minutes; run it after any change to a problem's structure
+neighbours, then the whole default delivery and five more (100 and 120 N; 80 N at 1.0,
+1.3 and 1.35 m/s), whose transitions and unload become seeds too. Prints each solve's
+start and iterations. Takes a few minutes; run it after any change to a problem's structure
 (tests/test_seeds.py says when).
 """
 
@@ -40,7 +40,9 @@ DELIVERIES = [
     ("120N", DeliverySettings(weight=120.0)),
     ("80N_1.0", DeliverySettings(speed=1.0)),
     ("80N_1.3", DeliverySettings(speed=1.3)),
-    ("80N_1.4", DeliverySettings(speed=1.4)),
+    ("80N_1.35", DeliverySettings(speed=1.35)),
+    # No faster delivery: the two-step start reaches 1.35 m/s with the hips and the elbow at
+    # their torque limits; at 1.375 and 1.4 m/s IPOPT finds none (tasks/transition.py).
 ]
 
 

@@ -9,9 +9,11 @@ from deliversim.dynamics.functions import CONTACT_KEYS, dynamics_functions
 from deliversim.motion.bspline import evaluate
 from deliversim.tasks.carry import (
     HEEL_OFF,
+    THESIS_LEG_LENGTH,
     TOE_OFF,
     CarrySettings,
     carry_problem,
+    default_step_length,
     mirrored_steps,
     solve_carry,
 )
@@ -122,18 +124,32 @@ def test_gait_is_not_a_shuffle_nor_high_stepping(baseline):
     """Against normal walking (e.g. Winter 1991: swing-knee flexion ~60-65 deg, stance knee
     ~15-20 deg, hip range ~40-45 deg): the swing knee flexes well (a shuffle stays below
     ~20 deg) without high-stepping (effort alone, without the discomfort term, swings it to
-    87 deg), and the hip range stays below the 93 deg of that high-stepping gait. The
-    stance knee flexes too much (~50 deg, a known limit: README, Status); here it only has
-    to yield."""
+    87 deg). With the dynamically similar step the hip range (~58 deg) and the stance knee
+    (~34-42 deg) stay well below the 73 and 51 deg of the longer adult step; the stance knee
+    still flexes too much (a known limit: README, Status)."""
     m = baseline.motion
     deg = np.degrees(m.q)
     s = m.time / m.duration
     swing = s > TOE_OFF
     knee_l, knee_r = deg[:, 11], deg[:, 7]
     assert 40.0 < knee_l[swing].max() < 70.0
-    assert knee_r.max() > 5.0
+    assert 5.0 < knee_r[s <= 0.5].max() < 48.0
     hip = np.concatenate([deg[:, 6], deg[:, 10]])
-    assert 25.0 < hip.max() - hip.min() < 90.0
+    assert 25.0 < hip.max() - hip.min() < 65.0
+
+
+def test_default_step_is_dynamically_similar_for_the_model_legs(skeleton):
+    """The default step length scales with the legs (Alexander 1984): the model's legs are
+    thigh + shank of the skeleton; for 0.92 m adult legs it gives normal walking's ~0.6 m at
+    1.2 m/s, and over the walking speeds the default is a valid step (cadence in range)."""
+    assert pytest.approx(skeleton.lengths["thigh"] + skeleton.lengths["shank"], abs=1e-12) == THESIS_LEG_LENGTH
+    assert 0.58 < default_step_length(1.2, 0.92) < 0.66
+    assert default_step_length(1.2) == pytest.approx(0.54, abs=0.01)
+    # Dynamic similarity: the same Froude number gives the same step in leg lengths.
+    v_model = 1.2 * np.sqrt(THESIS_LEG_LENGTH / 0.92)
+    assert default_step_length(v_model) / THESIS_LEG_LENGTH == pytest.approx(default_step_length(1.2, 0.92) / 0.92)
+    for speed in (0.31, 0.7, 1.0, 1.4, 2.0):
+        CarrySettings(speed=speed).validate()
 
 
 def test_pelvis_and_trunk_sway_as_little_as_in_normal_walking(baseline, skeleton):

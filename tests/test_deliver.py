@@ -9,6 +9,7 @@ import pytest
 
 from deliversim.jobs import summary, write_run
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
+from deliversim.tasks.transition import FIRST_STEP, START_LEFT, START_RIGHT
 
 
 @pytest.fixture(scope="module")
@@ -35,10 +36,34 @@ def test_stitched_motion_is_balanced_and_in_order(delivery, skeleton):
     assert m.phases == list(PHASES)
     assert np.all(np.diff(m.time) > 0)
     assert np.abs(m.tau[:, :3]).max() < 1e-3  # root residual (N, N m) at every sample of every phase
-    # The person ends further along than it started, by the walked distance.
+    # The person ends further along than it started, by the walked distance: the first
+    # step of the gait initiation, one step to the carrying step's start, two carrying steps.
     walked = m.q[-1, 0] - m.q[0, 0]
     L = delivery.phases["carry"].extra["step_length_m"]
-    assert walked == pytest.approx(skeleton.lengths["foot"] + (2 + 1) * L, abs=0.3)
+    assert walked == pytest.approx((FIRST_STEP + 1 + 2) * L, abs=0.1)
+
+
+def test_gait_initiation_takes_two_steps_and_holds_the_box_in_front(delivery, skeleton):
+    """The start transition: the left foot steps FIRST_STEP step lengths, then the right one
+    lands a step length past it; the right foot stays down until the left has landed. The
+    box stays in front of the chest (shoulder flexion below 90 deg; the one-step start swung
+    it to head height, shoulder at 149 deg)."""
+    from deliversim.dynamics.functions import dynamics_functions
+    from deliversim.dynamics.numeric import point_kinematics
+
+    m = delivery.phases["transition_1"].motion
+    L = delivery.phases["carry"].extra["step_length_m"]
+    pos = point_kinematics(skeleton, m.q)[0]
+    fns = dynamics_functions(skeleton)
+    ball_r, ball_l = pos[:, fns.point_index("ball_r")], pos[:, fns.point_index("ball_l")]
+    assert ball_l[-1, 0] - ball_l[0, 0] == pytest.approx(FIRST_STEP * L, abs=1e-6)
+    assert ball_r[-1, 0] - ball_l[-1, 0] == pytest.approx(L, abs=1e-6)
+    s = (m.time - m.time[0]) / (m.time[-1] - m.time[0])
+    left_landed = s >= START_LEFT[1]
+    right_down = s <= START_RIGHT[0]
+    assert np.abs(ball_r[right_down] - ball_r[0]).max() < 1e-9
+    assert np.abs(ball_l[left_landed] - ball_l[-1]).max() < 1e-9
+    assert np.degrees(m.q[:, 4]).min() > -90.0
 
 
 def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_path):
@@ -74,13 +99,19 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
 
 def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery):
     """160 N (thesis section 5.3's heavy case) through all five phases, warm-started from
-    the 120 N seeds; the heavier box needs a larger peak elbow torque over the delivery."""
+    the 120 N seeds. In its carrying steps the heavier box needs a larger peak elbow torque
+    (the thesis's trend; tests/test_carry.py), and over the whole delivery a larger peak
+    shoulder torque. Not a larger elbow peak over the whole delivery: the 80 N start
+    transition ends with an elbow transient (86 N m at its last sample, where its
+    acceleration is free; README, Status) above the 160 N delivery's peak (62 N m)."""
     heavy = solve_delivery(skeleton, DeliverySettings(weight=160.0))
     _check_delivery(heavy)
     for name in ("transition_1", "transition_2", "unload"):
         assert "120N" in heavy.phases[name].result.start, heavy.phases[name].result.start
+    carry_heavy = heavy.phases["carry"].motion.peak_torques()
+    carry_light = delivery.phases["carry"].motion.peak_torques()
+    assert carry_heavy["elbow"] > carry_light["elbow"] + 5.0  # N m, far beyond the solver's tolerances
     peak_heavy, peak_light = heavy.motion.peak_torques(), delivery.motion.peak_torques()
-    assert peak_heavy["elbow"] > peak_light["elbow"] + 5.0  # N m, far beyond the solver's tolerances
     assert peak_heavy["shoulder"] > peak_light["shoulder"] + 5.0  # the shoulder carries the box (tests/test_carry.py)
 
 

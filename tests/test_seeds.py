@@ -20,8 +20,8 @@ def _problem(skel, kind):
         "lift": lambda: lift_problem(skel, Numerics(), False),
         "lift_from_state": lambda: lift_problem(skel, Numerics(), True),
         "carry": lambda: carry_problem(skel, CarrySettings().numerics),
-        "transition_start": lambda: transition_problem(skel, transition_numerics(), "start"),
-        "transition_stop": lambda: transition_problem(skel, transition_numerics(), "stop"),
+        "transition_start": lambda: transition_problem(skel, transition_numerics("start"), "start"),
+        "transition_stop": lambda: transition_problem(skel, transition_numerics("stop"), "stop"),
     }[kind]()
 
 

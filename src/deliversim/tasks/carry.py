@@ -32,17 +32,24 @@ within TRUNK_ROCK of their heel-strike values (ranges <= 4 and 5 deg, as in norm
 walking; their means are free). Without them the nearly free spine rocks the pelvis by
 20-25 deg and pitches the trunk at ~130 deg/s at heel strike, a step that the start
 transition cannot reach from standing at 1.0 and 1.3 m/s.
-What none of this changes: the stance knee flexes to ~50 deg in loading (normal 15-20),
-the landing being absorbed by the knee. It is the effort's optimum here, not a bad basin
-(from a step solved with the stance knee capped at 30 deg IPOPT returns to it), nor the
-ankle's 20 deg dorsiflexion limit (35 deg gives the same) nor the force regularisation
-(1e-4 gives the same); a cap at 40 / 30 deg raises the objective by 10 / 41%. A
-heel-strike landing (the foot rolling about the heel for the first 10% of the step)
-lowered it by ~5 deg in a prototype (with the pelvis free), but with no impact in the
-model (positions and velocities are continuous through touch-down) the swing foot must
-then arrive already rotating toes-down at ~13 rad/s (prototype), which the start
-transition, with its twice longer knot intervals, cannot produce; so the step lands
-flat, the foot at rest (issue 4). A heel strike needs an impact map at touch-down.
+Step length: by default the step dynamically similar to normal walking for this model's
+0.778 m legs (default_step_length: 0.54 m at 1.2 m/s). With the adult fit used before
+(0.65 m at 1.2 m/s, 0.84 leg lengths here) the stance knee crouched to 51 deg in loading
+and the hip range was 73 deg (80 N, 1.2 m/s); at 0.54 m they are 34 and 59 deg. The
+start transition reaches so short a step only as two steps (tasks/transition.py).
+What none of this changes: the swing leg lands with the knee flexed ~24 deg (normal ~5)
+and the stance knee flexes further in loading (~34 deg at 1.2 m/s; normal 15-20). It is
+the effort's optimum here, not a bad basin (from a step solved with the stance knee capped
+at 30 deg IPOPT returns to it), nor the ankle's 20 deg dorsiflexion limit (35 deg gives
+the same) nor the force regularisation (1e-4 gives the same); a cap at 40 / 30 deg raised
+the objective by 10 / 41% (these at 0.65 m). Nor is it the missing impact: with a rigid,
+inelastic touch-down allowed at heel strike (impulses at the landing foot within the
+friction cone and dissipative, the foot at rest after them; prototype at 0.65 m), IPOPT
+returns to the same step with zero impulse. A heel-strike landing (the foot rolling about
+the heel for the first 10% of the step) lowered it by ~5 deg in a prototype, but the
+swing foot must then arrive rotating toes-down at ~13 rad/s, which the one-step start
+transition of then, with its twice longer knot intervals, could not produce; so the step
+lands flat.
 """
 
 from __future__ import annotations
@@ -76,8 +83,13 @@ from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
 
+THESIS_LEG_LENGTH = 0.383 + 0.395  # m, thigh + shank (Table 2.2): the hip height (the ankle is at floor level)
+GRAVITY = 9.81  # m/s^2
 SPEED_RANGE = (0.3, 2.0)  # m/s; above ~2 m/s people run (walk-run transition)
-STEP_RANGE = (0.3, 1.0)  # m, step length
+STEP_RANGE = (0.2, 1.0)  # m, step length (the default is 0.24 m at 0.3 m/s)
+# steps/min. The default step at the walk-run transition (Froude number 0.5, ~1.95 m/s for
+# these legs) is a cadence of 163: shorter legs step faster.
+CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
@@ -120,11 +132,17 @@ COLD_STANCE_KNEE_CAP = np.radians(30.0)
 NO_CAP = np.pi  # beyond the knee's range (120 deg): the constraint is inactive
 
 
-def default_step_length(speed: float) -> float:
-    """Step length (m) at a walking speed (m/s): 0.35 + 0.25 v, a linear fit to normal
-    walking (0.60 m at 1.0 m/s, 0.65 m at 1.2, 0.70 m at 1.4: cadences of 100, 111 and
-    120 steps/min, within the normal range reported e.g. by Grieve & Gear 1966)."""
-    return 0.35 + 0.25 * speed
+def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> float:
+    """Step length (m) at a walking speed (m/s) for legs of leg_length (m, hip height):
+    Alexander's dynamic similarity of walking, stride = 2.3 leg Fr^0.3 with the Froude
+    number Fr = v^2 / (g leg) (Alexander 1984), halved for a step. For this model's
+    0.778 m legs: 0.49 / 0.54 / 0.60 m at 1.0 / 1.2 / 1.4 m/s (cadences of 123, 133 and
+    141 steps/min); for 0.92 m adult legs it gives the 0.61 m of normal walking at 1.2 m/s.
+    The adult fit used before (0.35 + 0.25 v, Grieve & Gear 1966: 0.65 m at 1.2 m/s) is
+    0.84 leg lengths here, a long step for these legs, and the stance knee crouched to
+    51 deg in loading with a 73 deg hip range (80 N, 1.2 m/s)."""
+    froude = speed**2 / (GRAVITY * leg_length)
+    return 1.15 * leg_length * froude**0.3
 
 
 def carry_numerics() -> Numerics:
@@ -162,10 +180,10 @@ class CarrySettings:
         _check_range("step length", self.length, *STEP_RANGE, "m")
         _check_range("discomfort weight", self.discomfort, 0.0, 10.0, "")
         cadence = 60.0 * self.speed / self.length
-        if not 60.0 <= cadence <= 150.0:
+        if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(
                 f"speed {self.speed:g} m/s with step length {self.length:g} m is a cadence of "
-                f"{cadence:.0f} steps/min; allowed: 60-150 steps/min"
+                f"{cadence:.0f} steps/min; allowed: {CADENCE_RANGE[0]:.0f}-{CADENCE_RANGE[1]:.0f} steps/min"
             )
         return self
 
@@ -186,7 +204,8 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
     d, h, phi). Without band (transitions, where the box moves between two carrying
     postures) the extras are unused and fixed to 0."""
     box_clear_of_body(pb)
-    sl = pb.layout.slices()["extra"]
+    start = pb.layout.slices()["extra"].start
+    sl = slice(start, start + 3)  # (d, h, phi); a task may add extras after them
     if not band:
         pb.lbx[sl] = pb.ubx[sl] = 0.0
         return

@@ -1,8 +1,9 @@
 """The five-phase delivery (thesis chapter 6): lift, transition, carry (N steps),
 transition, unload, each phase starting exactly where the previous one ended.
 
-Frames: the lift stands with the ankles at y = 0. The first transition steps the right foot
-one step length forward; the carrying step (solved once, in its own frame with the right
+Frames: the lift stands with the ankles at y = 0. The first transition steps the left foot
+FIRST_STEP step lengths forward and then the right foot one step length past it; the
+carrying step (solved once, in its own frame with the right
 ball at y = 0) is shifted to continue from there, and every second step is its mirror
 image (legs swapped). The stopping transition is solved for a right-leading state (the
 carrying step's initial state, shifted by the distance walked) and mirrored when the last
@@ -34,7 +35,13 @@ from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
 from deliversim.tasks.problem import SolveResult
 from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import LiftSettings
-from deliversim.tasks.transition import START_TOE_OFF, transition_numerics, transition_problem
+from deliversim.tasks.transition import (
+    FIRST_STEP,
+    START_LEFT,
+    START_RIGHT,
+    transition_numerics,
+    transition_problem,
+)
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 MAX_STEPS = 20
@@ -115,7 +122,7 @@ def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.nd
 
 def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
     """Warm start from the nearest stored seed, else from guess() (x0)."""
-    pb = transition_problem(skel, transition_numerics(), kind)
+    pb = transition_problem(skel, transition_numerics(kind), kind)
     r: SolveResult = solve_from_seed_or_guess(f"transition_{kind}", pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
@@ -140,15 +147,17 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     uc0, duc0 = _spline_state(carry.problem, carry.extra["x"], Tc, 0)
 
     # Transition 1: from the lift's final state to the carrying step's first state.
-    shift1 = L3 + L  # carrying frame: right ball at 0 -> one step ahead of the standing feet
+    # Carrying frame: right ball at 0 -> one step ahead of the left foot, which has made a
+    # first step of FIRST_STEP * L from the standing feet.
+    shift1 = L3 + (1.0 + FIRST_STEP) * L
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, shift1)
-    tpb = transition_problem(skel, transition_numerics(), "start")
-    feet1 = {"r": (START_TOE_OFF, 1.0), "l": (None, None)}
+    tpb = transition_problem(skel, transition_numerics("start"), "start")
+    feet1 = {"l": START_LEFT[:2], "r": (START_RIGHT[1], 1.0)}
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": u_start, "du0": np.zeros(14), "u1": u_end, "du1": duc0}
     progress.phase("transition_1")
     t1, _ = _solve_transition(
-        skel, "start", params, lambda: walking_guess(skel, tpb, u_start, u_end, feet1, (0.0, 0.0), 1.0), "transition_1"
+        skel, "start", params, lambda: walking_guess(skel, tpb, u_start, u_end, feet1, (0.0, 0.0), 1.6), "transition_1"
     )
     out.phases["transition_1"] = t1
 
@@ -160,7 +169,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     # solved in the carrying step's frame and then shifted by the distance walked (so its
     # inputs, and its seed, do not depend on N).
     shift2 = shift1 + settings.steps * L
-    spb = transition_problem(skel, transition_numerics(), "stop")
+    spb = transition_problem(skel, transition_numerics("stop"), "stop")
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": uc0, "du0": duc0}

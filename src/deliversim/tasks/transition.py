@@ -4,21 +4,22 @@ Design variables: the joint profiles (foot-space splines) and the duration T. Ob
 eq 6.1: c_e * effort + c_j * joint discomfort, the discomfort being
 sum_i int ((q_i - q_hat_i) / (q_i^U - q_i^L))^2 dt over the actuated joints with q_hat the
 mean of the initial and final joint angles. C_EFFORT = C_DISCOMFORT = 1 (the thesis gives
-no values). With c_j = 0.1 the start step, which must reach walking speed from standing in
-one step, flings the swing leg and the arm to their limits for momentum (knee 120 deg, hip
-97 deg flexion, shoulder -175 deg; effort 0.119); with 0.3 the knee peaks at 69 deg and
-the shoulder still at -169; with 1 at 47 deg (hip 57, shoulder -99) for an effort of
-0.201 (80 N, 1.2 m/s; into today's carrying step, whose trunk sways less: knee 43 deg,
-effort 0.174). Still, the start step swings the box up to head height and turns it by
-~130 deg (shoulder to -149 deg) for momentum: keeping the box's path within 15 cm of its
-start and end offsets and its turn within 45 deg costs 26% more effort at 1.2 m/s and
-leaves 1.4 m/s without a solution. Reaching walking speed from standing in one step
-needs that swing; a two-step gait initiation might not (issue 4).
+no values). With c_j = 0.1 the one-step start of earlier versions flung the swing leg and
+the arm to their limits for momentum (knee 120 deg, hip 97 deg flexion, shoulder
+-175 deg); with 1 it still swung the box up to head height and turned it by ~130 deg
+(shoulder to -149 deg), and it found no solution at all into the dynamically similar
+0.54 m carrying step (tasks/carry.py).
 
-'start' (lift -> carry): both feet flat at the start; the right foot shifts its weight
-off [0, 0.4], swings (0.4, 1) and lands one step length ahead; the left foot stays flat
-[0, 0.7] and rises on its ball [0.7, 1]. It starts at the lift's final state and ends
-exactly at the carrying step's initial state (positions and velocities).
+'start' (lift -> carry) is a gait initiation of two steps (START_LEFT, START_RIGHT and
+FIRST_STEP below): both feet flat at the start, the left foot steps 0.8 carrying-step
+lengths forward, then the right swings past it and lands one carrying step ahead. It
+starts at the lift's final state and ends exactly at the carrying step's initial state
+(positions and velocities). At 80 N, 1.2 m/s: 1.15 s, effort 0.148, the box held in front
+of the chest (shoulder flexion at most 68 deg), knees up to 58 deg. Known limits: the
+hips reach their 167 N m torque limit (Table 2.4) at the foot events, and the torques jump
+at the events and at the last sample, where the transition's accelerations are free (the
+elbow to 86 N m at 80 N); at 1.35 m/s the elbow reaches its limit too, and at 1.375 and
+1.4 m/s IPOPT finds no solution (from the 1.35 m/s seeds or the guess; untried: a third step).
 
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
 the right foot stays flat; the left pushes off on its ball [0, 0.2], swings and lands
@@ -40,19 +41,26 @@ from deliversim.tasks.settings import Numerics
 C_EFFORT = 1.0
 C_DISCOMFORT = 1.0
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
-# Gait initiation: both feet stay down for the first START_TOE_OFF of the step: standing
-# with the feet together, the body must first get its centre of mass moving forward (the
-# anticipatory phase of gait initiation, ~0.4-0.6 s in people) before the swing foot
-# lifts; with 0.2, as in steady walking, no solution exists. The standing foot's heel
-# rises at START_HEEL_OFF, as in steady walking: at 0.8 its flat-footed leg cannot reach
-# the carrying step's first posture (IPOPT: locally infeasible, end state 0.7 mm short).
-START_TOE_OFF = 0.4
-START_HEEL_OFF = 0.7
+# Gait initiation takes two steps, as in people (who reach walking speed in two to three):
+# the left foot steps FIRST_STEP carrying-step lengths ahead of the standing feet, then the
+# right swings past it to land one carrying step ahead, where the carrying step begins.
+# Fractions of the transition (on knots: 20 intervals):
+#   left    flat [0, 0.3] (the anticipatory shift of the centre of mass), swing (0.3, 0.6),
+#           flat [0.6, 0.9], heel off on its ball [0.9, 1] (the carrying step's trailing foot)
+#   right   flat [0, 0.6], heel off on its ball [0.6, 0.7], swing (0.7, 1), lands at 1
+# One step cannot do it at the dynamically similar step length (carry.default_step_length):
+# from standing to 1.2 m/s in one 0.54 m step IPOPT found no solution (1500-2400
+# iterations, root residual 10-24 N, from the guess and from the 0.65 m step's seeds).
+START_LEFT = (0.3, 0.6, 0.9)  # left lifts, lands, rises on its ball
+START_RIGHT = (0.6, 0.7)  # right rises on its ball, lifts
+FIRST_STEP = 0.8  # the left foot's first step, in carrying-step lengths (people: ~0.8)
 
 
-def transition_numerics() -> Numerics:
-    """As for carrying (13 control points, 21 samples, force regularisation 1e-2)."""
-    return replace(carry_numerics(), max_iter=1500)
+def transition_numerics(kind: str) -> Numerics:
+    """'stop': as for carrying (13 control points, 21 samples, force regularisation 1e-2);
+    'start' (two steps): twice the knot intervals (23 control points, 41 samples)."""
+    num = replace(carry_numerics(), max_iter=1500)
+    return replace(num, n_ctrl=23, n_samples=41) if kind == "start" else num
 
 
 @lru_cache(maxsize=4)
@@ -71,8 +79,18 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
 
     if kind == "start":
         u1p, du1p = pb.param("u1", 14), pb.param("du1", 14)
-        right = apply_schedule(pb, "r", [(0.0, START_TOE_OFF, "flat"), (START_TOE_OFF, 1.0, "swing")], u0p[6])
-        left = apply_schedule(pb, "l", [(0.0, START_HEEL_OFF, "flat"), (START_HEEL_OFF, 1.0, "pivot")], u0p[10])
+        lift, land, heel_off = START_LEFT
+        first = apply_schedule(pb, "l", [(0.0, lift, "flat")], u0p[10])
+        second = apply_schedule(
+            pb, "l", [(lift, land, "swing"), (land, heel_off, "flat"), (heel_off, 1.0, "pivot")], u1p[10]
+        )
+        left = first | second
+        right = apply_schedule(
+            pb,
+            "r",
+            [(0.0, START_RIGHT[0], "flat"), (START_RIGHT[0], START_RIGHT[1], "pivot"), (START_RIGHT[1], 1.0, "swing")],
+            u0p[6],
+        )
         right[-1, :] = True  # lands flat at s = 1 (the carrying step's initial state)
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
