@@ -3,12 +3,12 @@ transition, unload, each phase starting exactly where the previous one ended.
 
 Frames: the lift stands with the ankles at y = 0. The first transition steps the left foot
 FIRST_STEP step lengths forward and then the right foot one step length past it; the
-carrying step (solved once, in its own frame with the right
-ball at y = 0) is shifted to continue from there, and every second step is its mirror
-image (legs swapped). The stopping transition is solved for a right-leading state (the
-carrying step's initial state, shifted by the distance walked) and mirrored when the last
-step left the left foot in front. The unload starts from the standing state with the feet
-together; its box target is relative to the feet.
+carrying step (solved once, in its own frame with the right ball at y = 0) is shifted to
+continue from there, and every second step is its mirror image (legs swapped). The
+stopping transition is solved for a right-leading state (the carrying step's initial
+state, shifted by the distance walked) and mirrored when the last step left the left foot
+in front. The unload starts from the standing state with the feet together; its box
+target is relative to the feet.
 """
 
 from __future__ import annotations
