@@ -100,24 +100,26 @@ def add_walk_parsers(sub, add_outputs) -> None:
     d.add_argument(
         "--unload-duration", type=float, default=1.0, metavar="S", help="unload duration (s, default 1.0)", **store
     )
-    _walk_options(d, store)
+    _walk_options(d, store, "; deliveries converged when tried from 0.8 to 1.35 m/s; at 1.4 the start transition fails")
     d.add_argument("--steps", type=int, default=2, help="carrying steps (default 2)", **store)
     d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver]; options win")
     add_outputs(d, "runs/deliver")
     d.set_defaults(func=lambda a: _run(a, "deliver"))
 
 
-def _walk_options(p: argparse.ArgumentParser, store: dict) -> None:
+def _walk_options(p: argparse.ArgumentParser, store: dict, speed_note: str = "") -> None:
     from deliversim.tasks.carry import C_DISCOMFORT_CARRY
 
     p.add_argument("--weight", type=float, default=80.0, metavar="N", help="box weight (N, default 80)", **store)
-    p.add_argument("--speed", type=float, default=1.2, metavar="M/S", help="walking speed (m/s, default 1.2)", **store)
+    p.add_argument(
+        "--speed", type=float, default=1.2, metavar="M/S", help=f"walking speed (m/s, default 1.2{speed_note})", **store
+    )
     p.add_argument(
         "--step-length",
         type=float,
         default=None,
         metavar="M",
-        help="step length (m; default 0.35 + 0.25 * speed)",
+        help="step length (m; default: dynamically similar for the model's legs, 0.54 m at 1.2 m/s)",
         **store,
     )
     p.add_argument(
