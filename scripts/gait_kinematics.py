@@ -1,17 +1,15 @@
 """Joint ranges of the predicted carrying step against published normal walking.
 
-    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--similar-step]
+    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J]
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
 (warm-started from the seeds, so a few seconds) and prints, in degrees: the swing-knee
 peak flexion, the stance-knee peak flexion in the first half of stance, the hip range over
 the gait cycle (both legs of the step: one in stance, the other in swing), the ankle
-range and the pelvis-tilt range. --similar-step uses the step length dynamically similar
-to normal walking for the model's legs (Alexander 1984; 0.54 m at 1.2 m/s) instead of
-the default (0.65 m at 1.2 m/s); see the docstring of deliversim.tasks.carry.
-Reference (adult normal walking at a self-selected speed, Winter 1991 and Perry
-1992): swing knee 60-65, stance knee 15-20, hip range 40-45, ankle range 25-30; pelvis
-tilt range ~4.
+range and the pelvis-tilt range, at the default step length (printed; see
+deliversim.tasks.carry.default_step_length). Reference (adult normal walking at a
+self-selected speed, Winter 1991 and Perry 1992): swing knee 60-65, stance knee 15-20,
+hip range 40-45, ankle range 25-30; pelvis tilt range ~4.
 """
 
 from __future__ import annotations
@@ -42,24 +40,15 @@ def ranges(motion) -> dict[str, float]:
     }
 
 
-def similar_step_length(speed: float, leg_length: float) -> float:
-    """Alexander's (1984) dynamic similarity of walking: stride = 2.3 leg Fr^0.3 with the
-    Froude number Fr = v^2 / (g leg); a step is half a stride (m, from m/s and m)."""
-    return 1.15 * leg_length * (speed**2 / (9.81 * leg_length)) ** 0.3
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--discomfort", type=float, default=C_DISCOMFORT_CARRY, help="c_j of the carrying step")
-    ap.add_argument("--similar-step", action="store_true", help="the dynamically similar step length")
     args = ap.parse_args()
     skel = load_skeleton()
-    leg = skel.lengths["thigh"] + skel.lengths["shank"]
     print(f"{'case':<22}" + "".join(f"{k:>13}" for k in NORMAL))
     print(f"{'normal':<22}" + "".join(f"{v:>13}" for v in NORMAL.values()))
     for weight, speed in CASES:
-        length = similar_step_length(speed, leg) if args.similar_step else None
-        o = solve_carry(skel, CarrySettings(speed=speed, weight=weight, step_length=length, discomfort=args.discomfort))
+        o = solve_carry(skel, CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort))
         r = ranges(o.motion)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"
         print(f"{label:<22}" + "".join(f"{r[k]:13.0f}" for k in NORMAL))

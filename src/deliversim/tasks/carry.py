@@ -35,10 +35,11 @@ transition cannot reach from standing at 1.0 and 1.3 m/s.
 Step length: by default the step dynamically similar to normal walking for this model's
 0.778 m legs (default_step_length: 0.54 m at 1.2 m/s). With the adult fit used before
 (0.65 m at 1.2 m/s, 0.84 leg lengths here) the stance knee crouched to 51 deg in loading
-and the hip range was 73 deg (80 N, 1.2 m/s); at 0.54 m they are 34 and 59 deg. The
-start transition reaches so short a step only as two steps (tasks/transition.py).
+and the hip range was 73 deg (80 N, 1.2 m/s); at 0.54 m they are 42 and 58 deg (a
+second local optimum, 34 and 59 deg, costs 5% more: 0.0833 vs 0.0795). The start
+transition reaches so short a step only as two steps (tasks/transition.py).
 What none of this changes: the swing leg lands with the knee flexed ~24 deg (normal ~5)
-and the stance knee flexes further in loading (~34 deg at 1.2 m/s; normal 15-20). It is
+and the stance knee flexes further in loading (~42 deg at 1.2 m/s; normal 15-20). It is
 the effort's optimum here, not a bad basin (from a step solved with the stance knee capped
 at 30 deg IPOPT returns to it), nor the ankle's 20 deg dorsiflexion limit (35 deg gives
 the same) nor the force regularisation (1e-4 gives the same); a cap at 40 / 30 deg raised
