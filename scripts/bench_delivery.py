@@ -3,10 +3,10 @@
     .venv/bin/python scripts/bench_delivery.py [--cold]
 
 Cases: the thesis defaults (80 N, 1.2 m/s, 2 steps), whose phases start from their own
-stored seeds (deliversim.tasks.seeds), and 90 N at 1.1 m/s, which lies between the seeds
-and is solved by warm starts from the nearest ones. --cold adds the defaults with the
-seeds off (every phase from its automatic guess). Target (issue 4): solve time below the
-duration of the motion.
+stored seeds (deliversim.tasks.seeds), and OFF_GRID, inputs between the seeds of the grid
+(80-160 N by 20 N, 1.0-1.3 m/s by 0.1 m/s: scripts/make_seeds.py), solved from blends of
+the seeds around them. --cold adds the defaults with the seeds off (every phase from its
+automatic guess). Target (issue 4): solve time below the duration of the motion.
 """
 
 from __future__ import annotations
@@ -19,8 +19,12 @@ from deliversim import load_skeleton
 from deliversim.tasks import seeds
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 
+# (weight N, speed m/s) between the grid's seeds on both axes, and one on a grid line
+OFF_GRID = [(90.0, 1.15), (130.0, 1.05), (150.0, 1.25), (110.0, 1.2)]
 
-def run(skel, label: str, settings: DeliverySettings) -> None:
+
+def run(skel, label: str, settings: DeliverySettings) -> float:
+    """Solve and print one delivery; returns solve time / motion duration."""
     t = time.perf_counter()
     out = solve_delivery(skel, settings)
     wall = time.perf_counter() - t
@@ -37,6 +41,7 @@ def run(skel, label: str, settings: DeliverySettings) -> None:
         f"motion {m.duration:.2f} s; solve {solve:.2f} s = {solve / m.duration:.2f}x the motion (target {verdict}); "
         f"whole call {wall:.1f} s (the first one also builds the phases: {build:.1f} s)"
     )
+    return solve / m.duration
 
 
 def main() -> None:
@@ -46,7 +51,13 @@ def main() -> None:
     skel = load_skeleton()
     print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs")
     run(skel, "defaults (80 N, 1.2 m/s, 2 steps), seeded", DeliverySettings())
-    run(skel, "90 N, 1.1 m/s, 2 steps, from the nearest seeds", DeliverySettings(weight=90.0, speed=1.1))
+    ratios = [
+        run(skel, f"{w:g} N, {v:g} m/s, 2 steps, between the seeds", DeliverySettings(weight=w, speed=v))
+        for w, v in OFF_GRID
+    ]
+    met = sum(r < 1 for r in ratios)
+    span = f"{min(ratios):.2f}x to {max(ratios):.2f}x"
+    print(f"\nbetween the seeds: solve / motion {span}; target met in {met} of {len(ratios)}")
     if args.cold:
         os.environ[seeds.ENV_SWITCH] = "0"
         run(skel, "defaults, cold (seeds off)", DeliverySettings())

@@ -2,14 +2,15 @@
 
     .venv/bin/python scripts/make_seeds.py [--fresh]
 
-Every seed comes from IPOPT on the current problems, each solve starting from the nearest
-seed already stored (old ones whose structure still fits included; --fresh deletes them
+Every seed comes from IPOPT on the current problems, each solve starting from the seeds
+already stored (a blend or the nearest; old ones whose structure still fits included; --fresh deletes them
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
-neighbours, then the whole default delivery and five more (100 and 120 N; 80 N at 1.0,
-1.3 and 1.35 m/s), whose transitions and unload become seeds too. Prints each solve's
-start and iterations. Takes a few minutes; run it after any change to a problem's structure
-(tests/test_seeds.py says when).
+neighbours, then the deliveries of a grid (80-160 N by 20 N, 1.0-1.3 m/s by 0.1 m/s, and
+80 N at 1.35 m/s), whose transitions, carrying step and unload become seeds too (and the
+lift, once per weight). Prints each solve's start and iterations. Takes ~5 minutes from
+the stored seeds; run it after any change to a problem's structure (tests/test_seeds.py
+says when).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from deliversim import load_skeleton
 from deliversim.tasks import seeds
 from deliversim.tasks.carry import CarrySettings, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
-from deliversim.tasks.lift import PhaseOutcome, solve_lift
+from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
 from deliversim.tasks.settings import LiftSettings
 
 # (case name, weight N, speed m/s); in order: each one starts from the nearest already made.
@@ -33,16 +34,15 @@ CARRY_CASES = [
     ("80N_1.3", 80.0, 1.3),
     ("80N_1.4", 80.0, 1.4),
 ]
-# 160 N is not among them: tests/test_deliver.py solves it from the 120 N seeds.
-DELIVERIES = [
-    ("80N", DeliverySettings()),
-    ("100N", DeliverySettings(weight=100.0)),
-    ("120N", DeliverySettings(weight=120.0)),
-    ("80N_1.0", DeliverySettings(speed=1.0)),
-    ("80N_1.3", DeliverySettings(speed=1.3)),
-    ("80N_1.35", DeliverySettings(speed=1.35)),
-    # No faster delivery: the two-step start reaches 1.35 m/s with the hips and the elbow at
-    # their torque limits; at 1.375 and 1.4 m/s IPOPT finds none (tasks/transition.py).
+# The deliveries: a grid over the box weight and the walking speed (plus 80 N at 1.35 m/s),
+# so that an input inside it starts from the blend of the seeds around it
+# (deliversim.tasks.seeds.blend). In order: each one starts from the seeds already made.
+# No faster delivery: the two-step start reaches 1.35 m/s with the hips and the elbow at
+# their torque limits; at 1.375 and 1.4 m/s IPOPT finds none (tasks/transition.py).
+GRID_WEIGHTS = (80.0, 100.0, 120.0, 140.0, 160.0)  # N
+GRID_SPEEDS = (1.2, 1.1, 1.0, 1.3)  # m/s (1.2 first: the thesis default)
+DELIVERIES = [(f"{w:g}N_{v:.1f}", DeliverySettings(weight=w, speed=v)) for v in GRID_SPEEDS for w in GRID_WEIGHTS] + [
+    ("80N_1.35", DeliverySettings(speed=1.35))
 ]
 
 
@@ -83,10 +83,18 @@ def main() -> None:
     store(solve_lift(skel, LiftSettings()), "baseline")
     for case, weight, speed in CARRY_CASES:
         store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
+    carried = {case for case, _, _ in CARRY_CASES}
     for case, settings in DELIVERIES:
-        out = solve_delivery(skel, settings)
-        for name in ("transition_1", "transition_2", "unload"):
-            store(out.phases[name], case)
+        try:
+            out = solve_delivery(skel, settings)
+        except SolveFailedError as e:  # reported, not stored; the grid has a hole there
+            print(f"  delivery {case}: {e}")
+            continue
+        for name in ("transition_1", "carry", "transition_2", "unload"):
+            if name != "carry" or case not in carried:
+                store(out.phases[name], case)
+        if settings.speed == GRID_SPEEDS[0] and settings.weight != LiftSettings().weight:
+            store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
     print(f"done in {time.perf_counter() - t0:.0f} s")
 
 

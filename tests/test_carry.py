@@ -208,7 +208,7 @@ def trend_cases(skeleton, baseline):
 def test_trend_cases_converge_from_other_seeds(trend_cases):
     for case, o in trend_cases.items():
         assert o.result.success and o.result.max_violation <= 1e-6, case
-        assert o.result.start.startswith("seed"), (case, o.result.start)
+        assert o.result.start.startswith(("seed", "blend of seeds")), (case, o.result.start)
         assert f"carry__{case[0]}N_{case[1]}" not in o.result.start
 
 

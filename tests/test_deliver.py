@@ -86,10 +86,12 @@ def _check_delivery(out):
 
 
 def test_delivery_between_the_seeds_converges_from_them(skeleton):
-    """90 N at 1.1 m/s is no stored case: every phase is a real warm-started solve."""
+    """90 N at 1.1 m/s is no stored case (the grid of scripts/make_seeds.py has 80 and
+    100 N): every phase is a real solve, warm-started from a blend of the seeds around it or
+    from the nearest one."""
     out = solve_delivery(skeleton, DeliverySettings(weight=90.0, speed=1.1, steps=3))
     _check_delivery(out)
-    assert all(o.result.start.startswith("seed") for o in out.phases.values())
+    assert all(o.result.start.startswith(("seed", "blend of seeds")) for o in out.phases.values())
     assert all(o.result.iterations > 0 for o in out.phases.values())
     assert out.motion.phases == list(PHASES)
     # Three steps: the last one mirrored, so the stop transition is mirrored too; feet
@@ -97,17 +99,22 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
     assert np.abs(out.motion.qd[-1]).max() < 1e-6
 
 
-def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery):
+def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery, monkeypatch):
     """160 N (thesis section 5.3's heavy case) through all five phases, warm-started from
-    the 120 N seeds. In its carrying steps the heavier box needs a larger peak elbow torque
+    lighter seeds (its own are hidden). In its carrying steps the heavier box needs a larger peak elbow torque
     (the thesis's trend; tests/test_carry.py), and over the whole delivery a larger peak
     shoulder torque. Not a larger elbow peak over the whole delivery: the 80 N start
     transition ends with an elbow transient (86 N m at its last sample, where its
     acceleration is free; README, Status) above the 160 N delivery's peak (62 N m)."""
+    from deliversim.tasks import seeds
+
+    shipped = seeds.library
+    monkeypatch.setattr(seeds, "library", lambda phase: [s for s in shipped(phase) if "160N" not in s.name])
     heavy = solve_delivery(skeleton, DeliverySettings(weight=160.0))
     _check_delivery(heavy)
-    for name in ("transition_1", "transition_2", "unload"):
-        assert "120N" in heavy.phases[name].result.start, heavy.phases[name].result.start
+    for name in ("transition_1", "carry", "transition_2", "unload"):
+        start = heavy.phases[name].result.start
+        assert "seed" in start and "160N" not in start, start
     carry_heavy = heavy.phases["carry"].motion.peak_torques()
     carry_light = delivery.phases["carry"].motion.peak_torques()
     assert carry_heavy["elbow"] > carry_light["elbow"] + 5.0  # N m, far beyond the solver's tolerances

@@ -45,6 +45,9 @@ def test_shipped_seeds_fit_and_are_converged_points(skeleton, kind):
 
 
 def test_seeded_and_cold_lift_agree(skeleton, monkeypatch):
+    """100 N from the 80 N baseline's seed (the 100 N seed hidden) and from the guess."""
+    shipped = seeds.library
+    monkeypatch.setattr(seeds, "library", lambda phase: [s for s in shipped(phase) if s.name == "lift__baseline"])
     seeded = solve_lift(skeleton, LiftSettings(weight=100.0))
     assert seeded.result.start == "seed lift__baseline"
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
@@ -59,12 +62,44 @@ def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     """The baseline step from the automatic guess (hundreds of iterations) and from a
     neighbouring seed (a few dozen) is the same optimum."""
     seeded = solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
-    assert seeded.result.start.startswith("seed carry__") and "80N_1.2" not in seeded.result.start
+    assert seeded.result.start.startswith(("seed carry__", "blend of seeds")) and "80N_1.2" not in seeded.result.start
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
     cold = solve_carry(skeleton, CarrySettings())
     assert cold.result.start.startswith("guess (first solved with the stance knee capped at 30 deg")
     assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-3)
+
+
+def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum(skeleton, monkeypatch):
+    """80 N at 1.15 m/s lies between stored steps: the blend's parameters are a convex
+    combination of its seeds' and nearer to the requested ones than the nearest seed's; the
+    solve from it ends where the solve from the nearest seed alone ends."""
+    settings = CarrySettings(speed=1.15)
+    pb = carry_problem(skeleton, settings.numerics)
+    blended = solve_carry(skeleton, settings)
+    params = blended.params
+    mixed = seeds.blend("carry", pb, params)
+    assert mixed is not None and blended.result.start == f"blend of seeds {mixed.name}"
+    parts = [
+        (float(w), seeds._load(seeds.SEED_DIR / f"{n}.npz")) for w, n in (t.split(" ") for t in mixed.name.split(" + "))
+    ]
+    weights = np.array([w for w, _ in parts])
+    assert len(parts) >= 2 and np.all(weights > 0) and weights.sum() == pytest.approx(1.0, abs=0.02)
+    np.testing.assert_allclose(mixed.params, sum(w * s.params for w, s in parts), rtol=0.02, atol=1e-3)
+    p, sc = pb.pack_params(params), seeds._scales(pb)
+    nearest = seeds.nearest("carry", pb, params)
+    assert np.linalg.norm((mixed.params - p) / sc) < np.linalg.norm((nearest.params - p) / sc)
+    monkeypatch.setattr(seeds, "blend", lambda *a, **k: None)
+    plain = solve_carry(skeleton, settings)
+    assert plain.result.start == f"seed {nearest.name}"
+    assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-6)
+    np.testing.assert_allclose(blended.motion.q, plain.motion.q, atol=1e-3)
+
+
+def test_at_a_seed_the_blend_is_that_seed(skeleton):
+    pb = carry_problem(skeleton, CarrySettings().numerics)
+    own = seeds.nearest("carry", pb, solve_carry(skeleton, CarrySettings()).params)
+    assert seeds.blend("carry", pb, pb.unpack_params(own.params)) is None
 
 
 def test_a_failing_seed_falls_back_to_the_guess(skeleton, tmp_path, monkeypatch):

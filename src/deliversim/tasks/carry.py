@@ -42,15 +42,19 @@ What none of this changes: the swing leg lands with the knee flexed ~24 deg (nor
 and the stance knee flexes further in loading (~42 deg at 1.2 m/s; normal 15-20). It is
 the effort's optimum here, not a bad basin (from a step solved with the stance knee capped
 at 30 deg IPOPT returns to it), nor the ankle's 20 deg dorsiflexion limit (35 deg gives
-the same) nor the force regularisation (1e-4 gives the same); a cap at 40 / 30 deg raised
-the objective by 10 / 41% (these at 0.65 m). Nor is it the missing impact: with a rigid,
-inelastic touch-down allowed at heel strike (impulses at the landing foot within the
-friction cone and dissipative, the foot at rest after them; prototype at 0.65 m), IPOPT
-returns to the same step with zero impulse. A heel-strike landing (the foot rolling about
-the heel for the first 10% of the step) lowered it by ~5 deg in a prototype, but the
-swing foot must then arrive rotating toes-down at ~13 rad/s, which the one-step start
-transition of then, with its twice longer knot intervals, could not produce; so the step
-lands flat.
+the same) nor the force regularisation (1e-4 gives the same) nor the resolution (20 knot
+intervals: 43 deg) nor a penalty on joint power (the same knee). Nor is it the missing
+impact: with a rigid, inelastic touch-down allowed at heel strike (impulses at the landing
+foot within the friction cone and dissipative, the foot at rest after them; prototype at
+0.65 m), IPOPT returns to the same step with zero impulse; with a heel rocker allowed (the
+foot landing on its heel and rolling about it over [0, 0.1] or [0, 0.2]) it lands flat
+anyway, at 3-8% more objective. Bounding the stance knee instead (80 N, 1.2 m/s, 0.54 m):
+at 20 deg the knee profile takes the normal shape (loading 20, pre-swing 35, swing 68,
+landing 15 deg) but the objective rises by 58%, the peak vertical GRF from 1113 to 1444 N,
+the knee extension torque from 143 to 236 N m and the elbow torque from 50 to 92 N m, and
+the 1.4 m/s step has no solution (at 25 deg: +26%, and none at 1.4 m/s either). The
+crouch is how this model (torque-driven, rigid feet, no tendons) walks at least effort,
+and forcing the normal knee makes its kinetics less human, so the step is not bounded.
 """
 
 from __future__ import annotations
@@ -349,8 +353,8 @@ def solve_carry(
 ) -> PhaseOutcome:
     """Solve one carrying step; raises SolveFailedError when IPOPT fails.
 
-    x0: a first guess (size,); None: warm start from the nearest stored seed (not one named
-    in exclude_seeds), falling back to the automatic kinematic guess."""
+    x0: a first guess (size,); None: warm start from the stored seeds (a blend or the
+    nearest; none named in exclude_seeds), falling back to the automatic kinematic guess."""
     settings.validate()
     box_mass = settings.weight / skel.gravity
     pb = carry_problem(skel, settings.numerics)

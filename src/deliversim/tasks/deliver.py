@@ -121,7 +121,7 @@ def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.nd
 
 
 def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
-    """Warm start from the nearest stored seed, else from guess() (x0)."""
+    """Warm start from the stored seeds (a blend or the nearest), else from guess() (x0)."""
     pb = transition_problem(skel, transition_numerics(kind), kind)
     r: SolveResult = solve_from_seed_or_guess(f"transition_{kind}", pb, params, guess)
     if not r.success:

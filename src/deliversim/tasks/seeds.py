@@ -15,6 +15,19 @@ ignored (tests/test_seeds.py fails until they are regenerated).
 
 Nearest: the smallest scaled distance between the packed parameter vectors, each
 parameter divided by its scale in PARAM_SCALES (default 1: angles in rad, lengths in m).
+
+Between seeds, the first start is a blend: the convex combination of the BLEND_SEEDS
+nearest seeds (primal and dual) whose parameters come closest to the requested ones (a
+secant predictor of how the optimum moves with the inputs). With the old library (six
+deliveries), the start transition of 90 N at 1.1 m/s took 28 iterations from the blend
+where the nearest seed took 62, and the stop transition 11 instead of 23. An
+unconstrained affine blend of all six (weights -2.99 to 3.08) came closer in parameters
+but took 61 and 87: hence convex. With the grid of scripts/make_seeds.py, blends of up to
+6 seeds took 18-25 start-transition iterations for the four inputs between the seeds of
+scripts/bench_delivery.py, blends of up to 3 took 15-31. A blend is no better than its
+seeds' basins: where neighbouring seeds sit in different local optima (the lift's final
+posture changes between 80 and 100 N, the carrying step's heel-strike velocities between
+1.0 and 1.1 m/s) the blend lies between two optima and IPOPT needs ~20-30 iterations.
 """
 
 from __future__ import annotations
@@ -27,6 +40,7 @@ from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import nnls
 
 from deliversim.tasks.problem import CompiledPhase, SolveResult
 
@@ -34,6 +48,7 @@ SEED_DIR = Path(str(files("deliversim.tasks") / "data" / "seeds"))
 PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s, m
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"
+BLEND_SEEDS = 6  # a blended start combines at most this many nearest seeds
 HOMOTOPY_STEPS = 4  # warm-started solves from a seed's parameters to the requested ones
 FEASIBLE = 1e-6  # a failed solve this close to feasible is restarted once from where it stopped
 
@@ -69,20 +84,51 @@ def _scales(pb: CompiledPhase) -> np.ndarray:
 
 def nearest(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] = ()) -> Seed | None:
     """The stored seed of this phase and structure nearest to params, or None."""
+    found = _candidates(phase, pb, params, exclude)
+    return found[0] if found else None
+
+
+def _candidates(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...]) -> list[Seed]:
+    """Seeds of this phase and structure, nearest first ([] with the library switched off)."""
     if not seeds_enabled():
-        return None
+        return []
     p, sc = pb.pack_params(params), _scales(pb)
     key = pb.structure_key
     found = [s for s in library(phase) if s.key == key and s.name not in exclude and s.params.shape == p.shape]
-    if not found:
+    return sorted(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)))
+
+
+def blend(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] = ()) -> Seed | None:
+    """The convex combination of the BLEND_SEEDS nearest seeds whose parameters are nearest
+    to params (scaled as in nearest), as a Seed named after its parts and weights; None when
+    fewer than two seeds fit or one of them takes (nearly) all the weight (then the nearest
+    seed is that start already)."""
+    near = _candidates(phase, pb, params, exclude)[:BLEND_SEEDS]
+    if len(near) < 2:
         return None
-    return min(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)))
+    p, sc = pb.pack_params(params), _scales(pb)
+    D = np.stack([(s.params - p) / sc for s in near], axis=1)  # (n_params, k)
+    # min |D w| over w >= 0 with sum(w) = 1: the sum as a heavily weighted extra row
+    rho = 1e3 * max(1.0, float(np.abs(D).max()))
+    w, _ = nnls(np.vstack([D, np.full((1, len(near)), rho)]), np.r_[np.zeros(len(p)), rho])
+    w = w / w.sum()
+    if w.max() > 0.99:
+        return None
+    used = [(wi, s) for wi, s in zip(w, near, strict=True) if wi > 1e-3]
+    total = sum(wi for wi, _ in used)
+
+    def mix(attr: str) -> np.ndarray:
+        return sum(wi / total * getattr(s, attr) for wi, s in used)
+
+    name = " + ".join(f"{wi / total:.2f} {s.name}" for wi, s in used)
+    return Seed(name, near[0].key, mix("params"), mix("x"), mix("lam_x"), mix("lam_g"))
 
 
 def solve_from_seed_or_guess(
     phase: str, pb: CompiledPhase, params: dict, guess, exclude: tuple[str, ...] = (), **kw
 ) -> SolveResult:
-    """Warm start from the nearest seed; if that fails, walk from the seed's parameters to
+    """Warm start from the blend of the nearest seeds (if there is one), else or if that
+    fails from the nearest seed; if that fails, walk from the seed's parameters to
     these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
     guess() (a callable returning x0, or (x0, (lam_x, lam_g)) to start from multipliers
     too), restarting once from where that solve stopped if it stopped feasible but
@@ -97,9 +143,18 @@ def solve_from_seed_or_guess(
         spent[1] += r.wall_time
         return r
 
-    def total(r: SolveResult) -> SolveResult:
-        return replace(r, iterations=spent[0], wall_time=spent[1])
+    blend_failed = []
 
+    def total(r: SolveResult) -> SolveResult:
+        start = f"{r.start} (after a failed blend)" if blend_failed else r.start
+        return replace(r, iterations=spent[0], wall_time=spent[1], start=start)
+
+    mixed = blend(phase, pb, params, exclude) if seed is not None else None
+    if mixed is not None:
+        r = attempt(params, mixed.x, (mixed.lam_x, mixed.lam_g), f"blend of seeds {mixed.name}")
+        if r.success:
+            return total(r)
+        blend_failed.append(mixed.name)
     if seed is not None:
         name = f"seed {seed.name}"
         r = attempt(params, seed.x, (seed.lam_x, seed.lam_g), name)
