@@ -17,19 +17,26 @@ import time
 
 from deliversim import load_skeleton
 from deliversim.tasks import seeds
-from deliversim.tasks.deliver import DeliverySettings, solve_delivery
+from deliversim.tasks.deliver import DeliverySettings, prepare, solve_delivery
+from deliversim.tasks.threads import n_threads
 
 # (weight N, speed m/s) between the grid's seeds on both axes, and one on a grid line
 OFF_GRID = [(90.0, 1.15), (130.0, 1.05), (150.0, 1.25), (110.0, 1.2)]
 
 
 def run(skel, label: str, settings: DeliverySettings) -> float:
-    """Solve and print one delivery; returns solve time / motion duration."""
+    """Solve and print one delivery; returns solve time / motion duration.
+
+    The solve time is the wall-clock time of solve_delivery once its phases are built
+    (prepare), with independent phases solving at the same time (deliversim.tasks.threads);
+    the sum of the phases' own solve times is printed next to it."""
+    t = time.perf_counter()
+    prepare(skel, settings)
+    build_wall = time.perf_counter() - t
     t = time.perf_counter()
     out = solve_delivery(skel, settings)
-    wall = time.perf_counter() - t
-    solve = sum(o.result.wall_time for o in out.phases.values())
-    build = sum(o.build_time for o in out.phases.values())
+    solve = time.perf_counter() - t
+    phase_sum = sum(o.result.wall_time for o in out.phases.values())
     print(f"\n{label}")
     print(f"{'phase':<14}{'iter':>6}{'solve s':>9}{'T s':>7}  start")
     for name, o in out.phases.items():
@@ -38,8 +45,8 @@ def run(skel, label: str, settings: DeliverySettings) -> float:
     m = out.motion
     verdict = "met" if solve < m.duration else "MISSED"
     print(
-        f"motion {m.duration:.2f} s; solve {solve:.2f} s = {solve / m.duration:.2f}x the motion (target {verdict}); "
-        f"whole call {wall:.1f} s (the first one also builds the phases: {build:.1f} s)"
+        f"motion {m.duration:.2f} s; solve {solve:.2f} s = {solve / m.duration:.2f}x the motion (target {verdict}; "
+        f"{n_threads()} threads, phases' own solve times {phase_sum:.2f} s); building {build_wall:.1f} s"
     )
     return solve / m.duration
 

@@ -99,6 +99,33 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
     assert np.abs(out.motion.qd[-1]).max() < 1e-6
 
 
+def test_phases_solved_in_parallel_give_the_sequential_answer(skeleton, monkeypatch):
+    """Independent phases solve in two threads (deliversim.tasks.threads); one thread
+    solves them one after the other, from the same starts, to the same motion."""
+    from deliversim.tasks import threads
+
+    settings = DeliverySettings(weight=90.0, speed=1.1)
+    monkeypatch.setenv(threads.ENV, "2")
+    parallel = solve_delivery(skeleton, settings)
+    monkeypatch.setenv(threads.ENV, "1")
+    sequential = solve_delivery(skeleton, settings)
+    for name, o in parallel.phases.items():
+        assert o.result.start == sequential.phases[name].result.start
+        assert o.result.iterations == sequential.phases[name].result.iterations, name
+    np.testing.assert_array_equal(parallel.motion.q, sequential.motion.q)
+    np.testing.assert_array_equal(parallel.motion.tau, sequential.motion.tau)
+
+
+@pytest.mark.parametrize("value", ["0", "two", "-1"])
+def test_a_bad_thread_count_is_refused(skeleton, monkeypatch, value):
+    from deliversim.cli_errors import UsageError
+    from deliversim.tasks import threads
+
+    monkeypatch.setenv(threads.ENV, value)
+    with pytest.raises(UsageError, match="DELIVERSIM_THREADS must be a positive integer"):
+        solve_delivery(skeleton, DeliverySettings())
+
+
 def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery, monkeypatch):
     """160 N (thesis section 5.3's heavy case) through all five phases, warm-started from
     lighter seeds (its own are hidden). In its carrying steps the heavier box needs a larger peak elbow torque

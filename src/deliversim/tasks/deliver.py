@@ -20,18 +20,19 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
-from deliversim.tasks import progress
+from deliversim.tasks import progress, threads
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
     TOE_OFF,
     CarrySettings,
+    carry_problem,
     solve_carry,
     to_walking_motion,
     walking_guess,
 )
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.gait import mirror_forces
-from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
+from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import SolveResult
 from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import LiftSettings
@@ -130,69 +131,102 @@ def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, n
     return PhaseOutcome(motion, r, pb.build_time, f"transition_{kind}", pb, params), r.x
 
 
+def prepare(skel: Skeleton, settings: DeliverySettings) -> None:
+    """Build the five phases' solvers (and their warm-start twins) in this thread, so that
+    the workers of solve_delivery only solve (deliversim.tasks.threads)."""
+    for pb in (
+        lift_problem(skel, settings.lift().numerics, False),
+        carry_problem(skel, settings.carry().numerics),
+        transition_problem(skel, transition_numerics("start"), "start"),
+        transition_problem(skel, transition_numerics("stop"), "stop"),
+        lift_problem(skel, settings.unload().numerics, True),
+    ):
+        pb.warm_solver  # noqa: B018 (built on first use)
+
+
 def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcome:
-    """Solve all five phases; raises SolveFailedError naming the phase that failed."""
+    """Solve all five phases; raises SolveFailedError naming the phase that failed.
+
+    Phases that do not need each other solve at the same time (deliversim.tasks.threads):
+    the lift with the carrying step, then the start transition with the stop transition
+    and the unload after it."""
     settings.validate()
+    workers = threads.n_threads()  # a bad DELIVERSIM_THREADS is refused before any work
+    prepare(skel, settings)
     out = DeliveryOutcome(motion=None)  # type: ignore[arg-type]
-    box_mass = settings.weight / skel.gravity
-    L3 = skel.lengths["foot"]
-
-    progress.phase("lift")
-    lift = solve_lift(skel, settings.lift(), phase="lift")
-    out.phases["lift"] = lift
-    progress.phase("carry")
-    carry = solve_carry(skel, settings.carry())
+    with threads.pool(workers) as pool:
+        progress.phase("lift, carry")
+        lift_job = pool.submit(threads.exclusive, solve_lift, skel, settings.lift(), phase="lift")
+        carry_job = pool.submit(threads.exclusive, solve_carry, skel, settings.carry())
+        lift, carry = lift_job.result(), carry_job.result()
+        out.phases["lift"] = lift
+        progress.phase("transitions, unload")
+        first = pool.submit(threads.exclusive, _start_transition, skel, settings, lift, carry)
+        last = pool.submit(threads.exclusive, _stop_and_unload, skel, settings, lift, carry)
+        t1, shift1 = first.result()
+        t2, unload = last.result()
     L = carry.extra["step_length_m"]
-    Tc = settings.carry().duration
-    uc0, duc0 = _spline_state(carry.problem, carry.extra["x"], Tc, 0)
+    out.phases["transition_1"] = t1
+    # Carrying steps: the solved step, shifted; every second one mirrored.
+    steps = [shift_motion(carry.motion, shift1 + k * L, k % 2 == 1, "carry") for k in range(settings.steps)]
+    out.phases["carry"] = carry
+    out.phases["transition_2"] = t2
+    out.phases["unload"] = unload
+    parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]
+    out.boundaries = boundary_mismatch(parts)
+    out.motion = concatenate(parts)
+    return out
 
-    # Transition 1: from the lift's final state to the carrying step's first state.
-    # Carrying frame: right ball at 0 -> one step ahead of the left foot, which has made a
-    # first step of FIRST_STEP * L from the standing feet.
+
+def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray]:
+    """(u, du/dt) (14,) each of the carrying step at its start (right heel strike)."""
+    return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
+
+
+def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
+    """Transition 1, from the lift's final state to the carrying step's first state, and
+    the shift (m) of the carrying frame. Carrying frame: right ball at 0 -> one step ahead
+    of the left foot, which has made a first step of FIRST_STEP * L from the standing feet."""
+    L, L3 = carry.extra["step_length_m"], skel.lengths["foot"]
+    uc0, duc0 = _carry_start(carry, settings)
     shift1 = L3 + (1.0 + FIRST_STEP) * L
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, shift1)
     tpb = transition_problem(skel, transition_numerics("start"), "start")
     feet1 = {"l": START_LEFT[:2], "r": (START_RIGHT[1], 1.0)}
+    box_mass = settings.weight / skel.gravity
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": u_start, "du0": np.zeros(14), "u1": u_end, "du1": duc0}
-    progress.phase("transition_1")
     t1, _ = _solve_transition(
         skel, "start", params, lambda: walking_guess(skel, tpb, u_start, u_end, feet1, (0.0, 0.0), 1.6), "transition_1"
     )
-    out.phases["transition_1"] = t1
+    return t1, shift1
 
-    # Carrying steps: the solved step, shifted; every second one mirrored.
-    steps = [shift_motion(carry.motion, shift1 + k * L, k % 2 == 1, "carry") for k in range(settings.steps)]
-    out.phases["carry"] = carry
 
-    # Transition 2: stop from the right-leading state after N steps (mirrored if N is odd),
-    # solved in the carrying step's frame and then shifted by the distance walked (so its
-    # inputs, and its seed, do not depend on N).
-    shift2 = shift1 + settings.steps * L
+def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome]:
+    """Transition 2 and the unload, both shifted to where the delivery has walked.
+
+    The stop starts from the right-leading state after N steps (mirrored if N is odd); it is
+    solved in the carrying step's frame and then shifted by the distance walked (so its
+    inputs, and its seed, do not depend on N). The unload starts standing, feet together,
+    solved with the feet at y = 0 and shifted."""
+    L, L3 = carry.extra["step_length_m"], skel.lengths["foot"]
+    uc0, duc0 = _carry_start(carry, settings)
+    shift2 = L3 + (1.0 + FIRST_STEP) * L + settings.steps * L
     spb = transition_problem(skel, transition_numerics("stop"), "stop")
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
+    box_mass = settings.weight / skel.gravity
     params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": uc0, "du0": duc0}
-    progress.phase("transition_2")
     t2, _ = _solve_transition(
         skel, "stop", params, lambda: walking_guess(skel, spb, uc0, u_stand, feet2, (0.0, 0.0), 1.0), "transition_2"
     )
     t2.motion = shift_motion(t2.motion, shift2, settings.steps % 2 == 1, "transition_2")
-    out.phases["transition_2"] = t2
-
-    # Unload from standing, feet together, solved with the feet at y = 0 and shifted.
     feet_y = float(uc0[6] - L3 + shift2)
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
-    progress.phase("unload")
     unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
-    out.phases["unload"] = unload
-
-    parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]
-    out.boundaries = boundary_mismatch(parts)
-    out.motion = concatenate(parts)
-    return out
+    return t2, unload
 
 
 def _shifted_u(u: np.ndarray, dy: float) -> np.ndarray:

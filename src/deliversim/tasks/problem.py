@@ -38,6 +38,7 @@ from deliversim.motion.bspline import basis
 from deliversim.tasks.coordinates import MAX_LEG_EXTENSION, CoordinateMap, derivative_map, free_map
 from deliversim.tasks.progress import IterationPrinter
 from deliversim.tasks.settings import Numerics
+from deliversim.tasks.threads import solver_running
 
 
 @dataclass
@@ -481,9 +482,10 @@ class CompiledPhase:
         ubx = self.ubx if ubx is None else ubx
         solver = self.solver if lam is None else self.warm_solver
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
-        t0 = time.perf_counter()
-        sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **kw)
-        wall = time.perf_counter() - t0
+        with solver_running():  # other phases' workers may run meanwhile (deliversim.tasks.threads)
+            t0 = time.perf_counter()
+            sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **kw)
+            wall = time.perf_counter() - t0
         stats = solver.stats()
         x = np.asarray(sol["x"]).ravel()
         viol, worst = self.violation(x, p)
