@@ -29,3 +29,19 @@ def test_progress_is_silent_outside_reporting_and_counts_per_phase(capsys):
     assert err.count("\n") == 2  # one line per phase
     _iterate(printer)
     assert capsys.readouterr().err == ""
+
+
+def test_phases_solving_together_share_a_line_without_objectives(capsys):
+    """Two solvers reporting into one line (deliversim.tasks.threads): a shared count, and
+    no objective, which would alternate between the two problems."""
+    a, b = progress.IterationPrinter(2, 1, 0), progress.IterationPrinter(2, 1, 0)
+    with progress.reporting("deliver"):
+        progress.phase("lift and carry", objective=False)
+        _iterate(a)
+        _iterate(b)
+        progress.phase("unload")
+        _iterate(a)
+    err = capsys.readouterr().err
+    assert "solving deliver lift and carry: iteration   2   " in err
+    assert "objective" not in err.split("unload")[0]
+    assert "solving deliver unload: iteration   1, objective 1.5" in err

@@ -25,7 +25,7 @@ def _run(args, kind: str) -> int:
                 outcome = solve_carry(skel, settings)
                 motion = mirrored_steps(outcome.motion, outcome.extra["step_length_m"], args.steps)
                 phases = {"carry": outcome.summary() | {k: v for k, v in outcome.extra.items() if k != "x"}}
-                boundaries = None
+                boundaries, wall = None, outcome.result.wall_time
             else:
                 from deliversim.tasks.deliver import solve_delivery
 
@@ -33,15 +33,17 @@ def _run(args, kind: str) -> int:
                 motion = outcome.motion
                 phases = outcome.summary()
                 boundaries = outcome.boundaries
+                wall = outcome.solve_wall_time
     except SolveFailedError as e:
         sys.stderr.write(f"deliversim: {e}; nothing written\n")
         return 1
-    more = {} if boundaries is None else {"phase_boundaries": boundaries}
+    more = {} if boundaries is None else {"phase_boundaries": boundaries, "solve_wall_time_s": round(wall, 4)}
     out = finish_run(args, cfg, skel, kind, motion, phases, more)
     solve = sum(p["wall_time_s"] for p in phases.values())
     build = sum(p.get("build_time_s", 0.0) for p in phases.values())
+    timing = f"solve {solve:.1f} s" if boundaries is None else f"solve {wall:.1f} s (phases {solve:.1f} s, in parallel)"
     print(
-        f"{kind}: all phases converged, solve {solve:.1f} s for a {motion.duration:.2f} s motion "
+        f"{kind}: all phases converged, {timing} for a {motion.duration:.2f} s motion "
         f"(build {build:.1f} s); wrote {out}"
     )
     return 0

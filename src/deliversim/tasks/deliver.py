@@ -13,6 +13,7 @@ target is relative to the feet.
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -100,6 +101,7 @@ class DeliveryOutcome:
     motion: Motion
     phases: dict[str, PhaseOutcome] = field(default_factory=dict)
     boundaries: list[dict] = field(default_factory=list)
+    solve_wall_time: float = 0.0  # s, all phases (independent ones at the same time), build apart
 
     def summary(self) -> dict:
         return {name: o.summary() for name, o in self.phases.items()}
@@ -154,17 +156,19 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     workers = threads.n_threads()  # a bad DELIVERSIM_THREADS is refused before any work
     prepare(skel, settings)
     out = DeliveryOutcome(motion=None)  # type: ignore[arg-type]
+    t0 = time.perf_counter()
     with threads.pool(workers) as pool:
-        progress.phase("lift, carry")
+        progress.phase("lift and carry", objective=False)
         lift_job = pool.submit(threads.exclusive, solve_lift, skel, settings.lift(), phase="lift")
         carry_job = pool.submit(threads.exclusive, solve_carry, skel, settings.carry())
         lift, carry = lift_job.result(), carry_job.result()
         out.phases["lift"] = lift
-        progress.phase("transitions, unload")
+        progress.phase("transitions and unload", objective=False)
         first = pool.submit(threads.exclusive, _start_transition, skel, settings, lift, carry)
         last = pool.submit(threads.exclusive, _stop_and_unload, skel, settings, lift, carry)
         t1, shift1 = first.result()
         t2, unload = last.result()
+    out.solve_wall_time = time.perf_counter() - t0
     L = carry.extra["step_length_m"]
     out.phases["transition_1"] = t1
     # Carrying steps: the solved step, shifted; every second one mirrored.

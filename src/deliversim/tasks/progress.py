@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import casadi as ca
 
-_state = {"label": None, "iter": 0, "base": None}
+_state = {"label": None, "iter": 0, "base": None, "objective": True}
 
 
 class IterationPrinter(ca.Callback):
@@ -42,25 +42,27 @@ class IterationPrinter(ca.Callback):
         label = _state["label"]
         if label is not None:
             _state["iter"] += 1
-            f = float(arg[1])
-            sys.stderr.write(f"\r  solving {label}: iteration {_state['iter']:3d}, objective {f:.5g}   ")
+            f = f", objective {float(arg[1]):.5g}" if _state["objective"] else ""
+            sys.stderr.write(f"\r  solving {label}: iteration {_state['iter']:3d}{f}   ")
             sys.stderr.flush()
         return [0]
 
 
-def phase(name: str) -> None:
-    """Inside ``reporting``: the next solves belong to phase `name` (own line and count)."""
+def phase(name: str, objective: bool = True) -> None:
+    """Inside ``reporting``: the next solves belong to phase `name` (own line and count).
+    objective False: phases solving at the same time share the line and its count, and
+    their objectives are not shown (they would alternate)."""
     if _state["base"] is None:
         return
     if _state["iter"]:
         sys.stderr.write("\n")
-    _state["label"], _state["iter"] = f"{_state['base']} {name}", 0
+    _state["label"], _state["iter"], _state["objective"] = f"{_state['base']} {name}", 0, objective
 
 
 @contextlib.contextmanager
 def reporting(label: str | None) -> Iterator[None]:
     """Print progress for the solves inside the block (label None: silent)."""
-    _state["label"], _state["iter"], _state["base"] = label, 0, label
+    _state["label"], _state["iter"], _state["base"], _state["objective"] = label, 0, label, True
     try:
         yield
     finally:
