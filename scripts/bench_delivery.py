@@ -6,7 +6,9 @@ Cases: the thesis defaults (80 N, 1.2 m/s, 2 steps), whose phases start from the
 stored seeds (deliversim.tasks.seeds), and OFF_GRID, inputs between the seeds of the grid
 (80-160 N by 20 N, 1.0-1.3 m/s by 0.1 m/s: scripts/make_seeds.py), solved from blends of
 the seeds around them. --cold adds the defaults with the seeds off (every phase from its
-automatic guess). Target (issue 4): solve time below the duration of the motion.
+automatic guess). Target (issue 4): solve time below the duration of the motion. The solve
+time is the wall clock of solve_delivery with its phases built, independent phases
+solving two at a time (deliversim.tasks.threads; DELIVERSIM_THREADS=1 for one at a time).
 """
 
 from __future__ import annotations

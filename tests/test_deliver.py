@@ -157,3 +157,22 @@ def test_delivery_without_seeds_converges(skeleton, monkeypatch):
     out = solve_delivery(skeleton, DeliverySettings())
     _check_delivery(out)
     assert all(o.result.start.startswith("guess") for o in out.phases.values())
+
+
+def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monkeypatch):
+    """The stop transition allowed one IPOPT iteration (so every start of it fails) while
+    the start transition solves in the other thread: the delivery raises the stop's
+    failure, after both workers have ended."""
+    from dataclasses import replace
+
+    import deliversim.tasks.deliver as deliver
+    from deliversim.tasks.lift import SolveFailedError
+    from deliversim.tasks.transition import transition_numerics
+
+    def starved(kind):
+        num = transition_numerics(kind)
+        return replace(num, max_iter=1) if kind == "stop" else num
+
+    monkeypatch.setattr(deliver, "transition_numerics", starved)
+    with pytest.raises(SolveFailedError, match="transition_2"):
+        solve_delivery(skeleton, DeliverySettings(weight=90.0, speed=1.1))
