@@ -18,7 +18,11 @@ starts at the lift's final state and ends exactly at the carrying step's initial
 of the chest (shoulder flexion at most 68 deg), knees up to 58 deg. Known limits: the
 hips reach their 167 N m torque limit (Table 2.4) at the foot events, and the torques jump
 at the events and at the last sample, where the transition's accelerations are free (the
-elbow to 86 N m at 80 N); at 1.35 m/s the elbow reaches its limit too, and at 1.375 and
+elbow to 86 N m at 80 N: the spine and elbow accelerate at 575 and -404 rad/s^2 there,
+against 62 and 12 at the carrying step's start). Matching the upper body's accelerations
+at the join (from the 80 N seed: 913 iterations, 141 s, 3.4% more objective) only lowers
+that transient to 72 N m, because the pelvis accelerations and the contact forces still
+jump; so it is not imposed. At 1.35 m/s the elbow reaches its limit too, and at 1.375 and
 1.4 m/s IPOPT finds no solution (from the 1.35 m/s seeds or the guess; untried: a third step).
 
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
