@@ -187,13 +187,18 @@ def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.nd
     return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
 
 
+def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome) -> float:
+    """Where the first carrying step starts (m, the shift of the carrying step's frame):
+    its right ball at 0 lands one step ahead of the left foot, which has made a first step
+    of FIRST_STEP * L from the standing feet."""
+    return skel.lengths["foot"] + (1.0 + FIRST_STEP) * carry.extra["step_length_m"]
+
+
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
-    the shift (m) of the carrying frame. Carrying frame: right ball at 0 -> one step ahead
-    of the left foot, which has made a first step of FIRST_STEP * L from the standing feet."""
-    L, L3 = carry.extra["step_length_m"], skel.lengths["foot"]
+    the shift (m) of the carrying frame (_carry_frame_shift)."""
     uc0, duc0 = _carry_start(carry, settings)
-    shift1 = L3 + (1.0 + FIRST_STEP) * L
+    shift1 = _carry_frame_shift(skel, carry)
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, shift1)
     tpb = transition_problem(skel, transition_numerics("start"), "start")
@@ -213,9 +218,9 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     solved in the carrying step's frame and then shifted by the distance walked (so its
     inputs, and its seed, do not depend on N). The unload starts standing, feet together,
     solved with the feet at y = 0 and shifted."""
-    L, L3 = carry.extra["step_length_m"], skel.lengths["foot"]
+    L3 = skel.lengths["foot"]
     uc0, duc0 = _carry_start(carry, settings)
-    shift2 = L3 + (1.0 + FIRST_STEP) * L + settings.steps * L
+    shift2 = _carry_frame_shift(skel, carry) + settings.steps * carry.extra["step_length_m"]
     spb = transition_problem(skel, transition_numerics("stop"), "stop")
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
