@@ -57,6 +57,8 @@ NUMERICS_RANGES = {
     "tol": (1e-14, 1.0),
     "constr_viol_tol": (1e-14, 1.0),
     "force_regularisation": (0.0, 1.0),
+    "force_rate": (0.0, 1.0),
+    "torque_rate": (0.0, 1.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
 }

@@ -93,6 +93,7 @@ from deliversim.tasks.gait import (
     mirror_forces,
     mirror_u,
 )
+from deliversim.tasks.joins import second_derivative_rows
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.posture import reach_posture
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
@@ -107,6 +108,14 @@ STEP_RANGE = (0.2, 1.0)  # m, step length (the default is 0.24 m at 0.3 m/s)
 # these legs) is a cadence of 163: shorter legs step faster.
 CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
+# A foot touching down keeps its own acceleration (u columns of its ball and pitches): it
+# lands at rest, and a landing with zero acceleration too (C2) tripled the step's objective
+# and flexed the swing knee to 95 deg (docs/findings/smooth_walking.md); people's heel
+# stops in an impact.
+LANDING_FOOT_COLUMNS = {"r": tuple(range(6, 10)), "l": tuple(range(10, 14))}
+CARRY_SAMPLES = 61  # constraint samples of a step (docs/findings/smooth_walking.md)
+FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
+TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
@@ -162,13 +171,23 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 
 
 def carry_numerics() -> Numerics:
-    """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), 21 samples.
+    """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), CARRY_SAMPLES
+    samples (6 per knot interval, 7.5 ms apart at 1.2 m/s: between them the root residual
+    stays within 1% of the weight, tests/test_dense.py), force and torque rates penalised.
 
     The force regularisation is 1e-2 (1e-4 for the lift): double support leaves the split
     between the feet flatter than in a lift, and IPOPT needed 116 instead of 240-380
     iterations with it on the baseline step. The legs are checked against overstretching at
     the quarter points between samples (deliversim.tasks.problem)."""
-    return Numerics(n_ctrl=13, n_samples=21, force_regularisation=1e-2, max_iter=1500, checks_per_interval=3)
+    return Numerics(
+        n_ctrl=13,
+        n_samples=CARRY_SAMPLES,
+        force_regularisation=1e-2,
+        max_iter=1500,
+        checks_per_interval=1,
+        force_rate=FORCE_RATE,
+        torque_rate=TORQUE_RATE,
+    )
 
 
 @dataclass(frozen=True)
@@ -248,7 +267,6 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     c_j = pb.param("discomfort_weight")
     right = apply_schedule(pb, "r", [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")], 0.0)
     left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], -L)
-    left[-1, :] = True  # touch-down at s = 1 (flat there, by symmetry with the right at s = 0)
     pb.set_force_bounds(contact_mask(right, left))
     u0, u1, du0, du1 = end_values(pb)
     shift = ca.DM.zeros(14)
@@ -268,15 +286,17 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
         du1 - mirror_u(du0),
         [end_entries(n, j, "d1") + end_entries(n, m[j], "d0") for j in range(14)],
     )
-    # Upper-body (spine, shoulder, elbow) accelerations repeat too, so the arm torques are
-    # continuous from one step to the next (without it the optimum jerks the arm at heel
-    # strike, where the steps join). Not for the feet: a swing foot that must also land
-    # with zero acceleration would sit on the floor for the last knot interval.
-    # The pelvis stays free: with positions, velocities and forces periodic, the root
-    # equations already fix its accelerations.
-    dd0 = pb.C[0, 3:6] - 2 * pb.C[1, 3:6] + pb.C[2, 3:6]
-    dd1 = pb.C[-1, 3:6] - 2 * pb.C[-2, 3:6] + pb.C[-3, 3:6]
-    pb.equal("symmetry_qdd_upper", dd1 - dd0)
+    # Accelerations repeat too (mirrored), so the steps join C2 and the torques are
+    # continuous from one step to the next (tasks/joins.py), except the landing foot's
+    # (LANDING_FOOT_COLUMNS).
+    dd0, dd1 = second_derivative_rows(pb, 0), second_derivative_rows(pb, -1)
+    cols = [j for j in range(14) if j not in LANDING_FOOT_COLUMNS["l"]]
+    boundary_equal(
+        pb,
+        "symmetry_qdd",
+        (dd1 - mirror_u(dd0))[cols],
+        [end_entries(n, j, "a1") + end_entries(n, m[j], "a0") for j in cols],
+    )
     # Forces repeat mirrored; rows where both forces are held at 0 by the schedule are dropped.
     sl = pb.layout.slices()["F"]
     S = pb.num.n_samples

@@ -21,6 +21,7 @@ import numpy as np
 
 from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
+from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.tasks import progress, threads
 from deliversim.tasks.carry import (
@@ -33,6 +34,7 @@ from deliversim.tasks.carry import (
     walking_guess,
 )
 from deliversim.tasks.coordinates import foot_space_of
+from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase
 from deliversim.tasks.gait import mirror_forces
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import SolveResult
@@ -106,9 +108,27 @@ class DeliveryOutcome:
     phases: dict[str, PhaseOutcome] = field(default_factory=dict)
     boundaries: list[dict] = field(default_factory=list)
     solve_wall_time: float = 0.0  # s, all phases (independent ones at the same time), build apart
+    # The motion's parts in order: (solved phase, y shift (m), mirrored, phase name).
+    parts: list[tuple[PhaseOutcome, float, bool, str]] = field(default_factory=list)
 
     def summary(self) -> dict:
         return {name: o.summary() for name, o in self.phases.items()}
+
+    def dense_motion(self, rate: float = OUTPUT_RATE) -> Motion:
+        """The delivery on a uniform grid of `rate` Hz from t = 0 (the last row at its end),
+        every row evaluated from the phase it falls in (tasks/dense.py)."""
+        durations = [o.result.duration for o, _, _, _ in self.parts]
+        starts = np.concatenate([[0.0], np.cumsum(durations)])
+        t = np.arange(int(np.floor(starts[-1] * rate + 1e-9)) + 1) / rate
+        if starts[-1] - t[-1] > 1e-9:
+            t = np.append(t, starts[-1])
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.parts) - 1)
+        pieces = []
+        for k, (o, dy, mirror, name) in enumerate(self.parts):
+            local = t[which == k] - starts[k]
+            if len(local):
+                pieces.append(shift_motion(evaluate_phase(o, local, name), dy, mirror, name, starts[k]))
+        return _stack(pieces)
 
 
 def shift_motion(m: Motion, dy: float, mirror: bool, phase: str, t0: float = 0.0) -> Motion:
@@ -119,12 +139,19 @@ def shift_motion(m: Motion, dy: float, mirror: bool, phase: str, t0: float = 0.0
     return Motion(m.skeleton, m.time + t0, q, qd, qdd, tau, f, m.box_mass, np.array([phase] * len(m.time)))
 
 
-def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray]:
-    """(u, du/dt) of a foot-space phase solution at s = 0 (which=0) or s = 1 (which=-1)."""
+def _stack(pieces: list[Motion]) -> Motion:
+    """Motions of consecutive time ranges (no shared rows) as one."""
+    keys = ("time", "q", "qd", "qdd", "tau", "f_contact", "box_mass", "phase")
+    cols = {k: np.concatenate([getattr(m, k) for m in pieces]) for k in keys}
+    info = {k: v for m in pieces for k, v in m.info.items()}
+    return Motion(pieces[0].skeleton, **cols, info=info)
+
+
+def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(u, du/dt, d2u/dt2) of a foot-space phase solution at s = 0 (which=0) or s = 1 (which=-1)."""
     C = pb.layout.unpack(x)["C"]
-    k = 3.0 * (pb.layout.n_ctrl - 3)
-    du = k * (C[1] - C[0]) if which == 0 else k * (C[-1] - C[-2])
-    return C[which].copy(), du / duration
+    _, N1, N2 = basis(pb.layout.n_ctrl, [0.0 if which == 0 else 1.0])
+    return C[which].copy(), (N1 @ C)[0] / duration, (N2 @ C)[0] / duration**2
 
 
 def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
@@ -171,7 +198,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
         first = pool.submit(threads.exclusive, _start_transition, skel, settings, lift, carry)
         last = pool.submit(threads.exclusive, _stop_and_unload, skel, settings, lift, carry)
         t1, shift1 = first.result()
-        t2, unload = last.result()
+        t2, unload, feet_y = last.result()
     out.solve_wall_time = time.perf_counter() - t0
     L = carry.extra["step_length_m"]
     shift2 = shift1 + settings.steps * L  # where the N steps leave the carrying frame
@@ -184,14 +211,24 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     out.phases["transition_2"] = t2
     out.phases["unload"] = unload
     parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]
+    odd = settings.steps % 2 == 1
+    out.parts = [(lift, 0.0, False, "lift"), (t1, shift1, False, "transition_1")]
+    out.parts += [(carry, shift1 + k * L, k % 2 == 1, "carry") for k in range(settings.steps)]
+    out.parts += [(t2, shift2, odd, "transition_2"), (unload, shift2 + feet_y, False, "unload")]
     out.boundaries = boundary_mismatch(parts)
     out.motion = concatenate(parts)
     return out
 
 
-def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray]:
-    """(u, du/dt) (14,) each of the carrying step at its start (right heel strike)."""
+def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(u, du/dt, d2u/dt2) (14,) each of the carrying step at its start (right heel strike)."""
     return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
+
+
+def _standing_udd(qdd: np.ndarray) -> np.ndarray:
+    """Foot-space accelerations (14,) of a state with both feet flat: the pelvis and upper
+    body's are the joints' (the first six DOFs), the planted feet's zero."""
+    return np.concatenate([qdd[:6], np.zeros(8)])
 
 
 def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> float:
@@ -204,7 +241,7 @@ def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> flo
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
-    uc0, duc0 = _carry_start(carry, settings)
+    uc0, duc0, dduc0 = _carry_start(carry, settings)
     L = carry.extra["step_length_m"]
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, _carry_frame_shift(skel, carry, 0.0))  # moved by the first step in the problem
@@ -216,8 +253,12 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
         "ankle_y": [0.0, 0.0],
         "u0": u_start,
         "du0": np.zeros(14),
+        "udd0": _standing_udd(lift.motion.qdd[-1]),
+        "f0": lift.motion.f_contact[-1],
         "u1": u_end,
         "du1": duc0,
+        "udd1": dduc0,
+        "f1": carry.motion.f_contact[0],
         "step_length": L,
         "box_ceiling": box_ceiling(lift.motion, -1),
     }
@@ -244,7 +285,7 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
     return t1, _carry_frame_shift(skel, carry, first)
 
 
-def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome]:
+def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome, float]:  # noqa: E501
     """Transition 2 and the unload, in the carrying step's frame (solve_delivery shifts them
     by where the walk puts that frame, which the start transition decides).
 
@@ -252,13 +293,21 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     solved in the carrying step's frame (so its inputs, and its seed, do not depend on N).
     The unload starts standing, feet together, solved with the feet at y = 0 and shifted."""
     L3 = skel.lengths["foot"]
-    uc0, duc0 = _carry_start(carry, settings)
+    uc0, duc0, dduc0 = _carry_start(carry, settings)
     spb = transition_problem(skel, transition_numerics("stop"), "stop")
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
     box_mass = settings.weight / skel.gravity
     ceiling = box_ceiling(carry.motion, 0)
-    params = {"box_mass": box_mass, "ankle_y": [0.0, 0.0], "u0": uc0, "du0": duc0, "box_ceiling": ceiling}
+    params = {
+        "box_mass": box_mass,
+        "ankle_y": [0.0, 0.0],
+        "u0": uc0,
+        "du0": duc0,
+        "udd0": dduc0,
+        "f0": carry.motion.f_contact[0],
+        "box_ceiling": ceiling,
+    }
     t2, _ = _solve_transition(
         skel, "stop", params, lambda: walking_guess(skel, spb, uc0, u_stand, feet2, (0.0, 0.0), 1.0), "transition_2"
     )
@@ -266,9 +315,10 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     feet_y = float(uc0[6] - L3)
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
-    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
+    end = (q_stand, np.zeros(14), t2.motion.qdd[-1], t2.motion.f_contact[-1])
+    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=end)
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
-    return t2, unload
+    return t2, unload, feet_y
 
 
 def _shifted_u(u: np.ndarray, dy: float) -> np.ndarray:

@@ -9,8 +9,11 @@ between two knots depends on four control points, so "constant on [a, b]" is the
 condition "the control points acting on [a, b] are equal", which then holds for all time.
 
 Contact forces are allowed only on the points a mode puts on the floor (flat: heel, ball,
-toe; pivot: ball, toe) and are zero in swing; at a sample on the border of two modes the
-points of both may carry load.
+toe; pivot: ball, toe) and are zero in swing. A point's force is continuous in time: it is
+zero at the sample where its support begins or ends inside a phase (touch-down, heel-off,
+lift-off), so a landing foot loads from zero and a lifting one unloads to zero, as in
+people (contact_mask); at a phase's first and last samples the support continues into the
+neighbouring phase, whose forces join these (tasks/joins.py).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.tasks.problem import PhaseProblem
 
 SWING_CLEARANCE = 0.01  # m, contact points above the floor in mid-swing (model; real toe clearance is 1-2 cm)
-NEAR_EVENT_CLEARANCE = 0.002  # m, at the samples next to lift-off and touch-down
+NEAR_EVENT_CLEARANCE = 0.002  # m, at samples half to one knot interval from lift-off or touch-down
 LOADED = {"flat": ("heel", "ball", "toe"), "pivot": ("ball", "toe"), "swing": ()}
 
 
@@ -60,11 +63,12 @@ def boundary_equal(pb: PhaseProblem, name: str, expr, rows_of_entries: list[list
 
 
 def end_entries(n_ctrl: int, col: int, which: str) -> list[tuple[int, int]]:
-    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0') or u'(1) ('d1') of a column."""
+    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0'), u'(1) ('d1'), u''(0)
+    ('a0') or u''(1) ('a1') of a column."""
     last = n_ctrl - 1
-    return {"q0": [(0, col)], "q1": [(last, col)], "d0": [(0, col), (1, col)], "d1": [(last, col), (last - 1, col)]}[
-        which
-    ]
+    k = {"q": 1, "d": 2, "a": 3}[which[0]]
+    rows = range(k) if which[1] == "0" else range(last, last - k, -1)
+    return [(r, col) for r in rows]
 
 
 def fix_ctrl(pb: PhaseProblem, col: int, rows, value: float) -> None:
@@ -110,8 +114,12 @@ def apply_schedule(pb: PhaseProblem, side: str, schedule, ball_y) -> np.ndarray:
             interior = np.flatnonzero((pb.s > s0 + 1e-9) & (pb.s < s1 - 1e-9))
             if len(interior) == 0:
                 continue
-            near = np.isin(interior, [interior[0], interior[-1]])
-            lo = np.where(near, NEAR_EVENT_CLEARANCE, SWING_CLEARANCE)
+            # Clearance by the distance to lift-off or touch-down in knot intervals (a
+            # spline leaves a fixed stretch as a cubic): none closer than half a knot
+            # interval, NEAR_EVENT_CLEARANCE up to one, SWING_CLEARANCE beyond.
+            knots_away = np.minimum(pb.s[interior] - s0, s1 - pb.s[interior]) * (n - 3)
+            near = [knots_away < 0.5 - 1e-9, knots_away < 1.0 - 1e-9]
+            lo = np.select(near, [0.0, NEAR_EVENT_CLEARANCE], SWING_CLEARANCE)
             for name in ("heel", "ball", "toe"):
                 z = pb.pos(f"{name}_{side}")[list(interior), 1]
                 pb.constrain(f"swing_clearance_{name}_{side}", z, lo, np.inf)
@@ -119,12 +127,17 @@ def apply_schedule(pb: PhaseProblem, side: str, schedule, ball_y) -> np.ndarray:
 
 
 def contact_mask(loaded_r: np.ndarray, loaded_l: np.ndarray) -> np.ndarray:
-    """(S, 6) contact mask in CONTACT_KEYS order from per-leg (S, 3) masks."""
+    """(S, 6) contact mask in CONTACT_KEYS order from per-leg (S, 3) masks (closed intervals,
+    as apply_schedule gives them). A sample inside the phase where a point is loaded on one
+    side only (its support begins or ends there) is unloaded: the force is continuous."""
     cols = []
     for side, name in CONTACT_KEYS:
         leg = loaded_r if side == "r" else loaded_l
         cols.append(leg[:, ("heel", "ball", "toe").index(name)])
-    return np.stack(cols, axis=1)
+    mask = np.stack(cols, axis=1)
+    inner = mask[1:-1] & mask[:-2] & mask[2:]
+    mask[1:-1] = inner
+    return mask
 
 
 def end_values(pb: PhaseProblem):

@@ -223,6 +223,13 @@ class PhaseProblem:
         w[[0, -1]] *= 0.5
         return self.T * ca.dot(ca.DM(w), integrand_per_sample)
 
+    def rate_integral(self, values) -> ca.SX:
+        """int (d values / dt)^2 dt over the phase (1/s per unit^2) of (S, k) SX sampled
+        values, by finite differences between the samples."""
+        dt = self.T / (self.num.n_samples - 1)
+        d = values[1:, :] - values[:-1, :]
+        return ca.sum1(ca.sum2(d**2)) / dt
+
     def set_force_bounds(self, in_contact: np.ndarray) -> None:
         """in_contact (S, 6) bool per contact point: forces of points off the ground are 0."""
         sl = self.layout.slices()["F"]
@@ -299,6 +306,12 @@ class PhaseProblem:
         self.effort = self.trapezoid(eff)
         self.add_objective(self.effort)
         self.add_objective(self.num.force_regularisation * self.trapezoid(ca.sum2(self.F_scaled**2)))
+        # Rate penalties: forces and torques change smoothly, as in people (Rebula & Kuo 2015
+        # found a force-rate cost essential for human-like GRF); sums over the sample
+        # intervals of (rate)^2 dt with the rate a finite difference.
+        self.force_rate = self.rate_integral(self.F_scaled)
+        self.torque_rate = self.rate_integral(self.tau[:, act] / rng_S)
+        self.add_objective(self.num.force_rate * self.force_rate + self.num.torque_rate * self.torque_rate)
 
     def independent_at(self, row: int):
         """(u, ud) of the independent coordinates at sample row, each (n_ind, 1) SX."""

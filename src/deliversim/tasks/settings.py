@@ -52,6 +52,11 @@ class Numerics:
     mu_strategy: str = "adaptive"  # IPOPT barrier update
     mu_init: float = 0.1
     checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
+    # Rate penalties (docs/findings/smooth_walking.md): weights of int (dF/dt / weight)^2 dt
+    # over the contact forces and of int (dtau/dt / torque range)^2 dt over the actuated
+    # joints (1/s; forces piecewise linear between samples). 0 in lifts, as in the thesis.
+    force_rate: float = 0.0
+    torque_rate: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -45,9 +45,19 @@ import numpy as np
 
 from deliversim.model.skeleton import ACTUATED_DOFS, Skeleton
 from deliversim.motion.motion import Motion
-from deliversim.tasks.carry import BOX_BAND, BOX_OFFSET_BOUNDS, TOE_OFF, carry_numerics, hold_box, walking_phase
+from deliversim.tasks.carry import (
+    BOX_BAND,
+    BOX_OFFSET_BOUNDS,
+    CARRY_SAMPLES,
+    LANDING_FOOT_COLUMNS,
+    TOE_OFF,
+    carry_numerics,
+    hold_box,
+    walking_phase,
+)
 from deliversim.tasks.discomfort import discomfort
 from deliversim.tasks.gait import apply_schedule, boundary_equal, contact_mask, end_entries, end_values, fix_ctrl
+from deliversim.tasks.joins import match_acceleration, match_forces
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.settings import Numerics
 
@@ -85,17 +95,19 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 
 
 def transition_numerics(kind: str) -> Numerics:
-    """'stop': as for carrying (13 control points, 21 samples, force regularisation 1e-2);
-    'start' (two steps): twice the knot intervals (23 control points, 41 samples)."""
+    """'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
+    regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
+    control points, 2 CARRY_SAMPLES - 1 samples)."""
     num = replace(carry_numerics(), max_iter=1500)
-    return replace(num, n_ctrl=23, n_samples=41) if kind == "start" else num
+    return replace(num, n_ctrl=23, n_samples=2 * CARRY_SAMPLES - 1) if kind == "start" else num
 
 
 @lru_cache(maxsize=4)
 def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> CompiledPhase:
-    """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0 (start state in
-    foot-space coordinates and their time derivatives), and for 'start' also u1, du1 (the
-    carrying step's first state, placed as if the first step had no length: the solution
+    """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0, udd0 (start
+    state in foot-space coordinates and their first and second time derivatives), f0 (12,
+    N: the contact forces there), and for 'start' also u1, du1, udd1, f1 (the carrying
+    step's first state and forces, placed as if the first step had no length: the solution
     puts it first_step(x) further ahead) and step_length (m); last box_ceiling (m, the
     hand's highest height above the pelvis point: box_ceiling())."""
     pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind == "start" else 3)
@@ -128,13 +140,14 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
             [(0.0, START_RIGHT[0], "flat"), (START_RIGHT[0], START_RIGHT[1], "pivot"), (START_RIGHT[1], 1.0, "swing")],
             u0p[6],
         )
-        right[-1, :] = True  # lands flat at s = 1 (the carrying step's initial state)
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
+        body = [j for j in range(14) if j not in LANDING_FOOT_COLUMNS["r"]]
+        match_acceleration(pb, "end_state_qdd", -1, pb.param("udd1", 14), cols=body)
+        match_forces(pb, "end_forces", -1, pb.param("f1", 12))
     elif kind == "stop":
         right = apply_schedule(pb, "r", [(0.0, 1.0, "flat")], u0p[6])
         left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], u0p[10])
-        left[-1, :] = True
         for name in ("ball_z_l", "foot_pitch_l", "toe_pitch_l"):
             fix_ctrl(pb, pb.coords.names.index(name), [n - 1], 0.0)
         pb.equal("feet_together", u1[10] - u0p[6])
@@ -144,6 +157,8 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     # Start state last: the schedules above have fixed some of its entries already.
     boundary_equal(pb, "start_state_q", u0 - u0p, rows("q0"))
     boundary_equal(pb, "start_state_qd", d0 - pb.T * du0p, rows("d0"))
+    match_acceleration(pb, "start_state_qdd", 0, pb.param("udd0", 14))
+    match_forces(pb, "start_forces", 0, pb.param("f0", 12))
     pb.set_force_bounds(contact_mask(right, left))
     hold_box(pb, band=False)
     rel = pb.pos("hand")[:, 1] - pb.pos("pelvis")[:, 1]
