@@ -7,6 +7,7 @@ import pytest
 
 from deliversim.dynamics.functions import CONTACT_KEYS, dynamics_functions
 from deliversim.motion.bspline import evaluate
+from deliversim.motion.shift import MIRROR
 from deliversim.tasks.carry import (
     HEEL_OFF,
     THESIS_LEG_LENGTH,
@@ -18,7 +19,6 @@ from deliversim.tasks.carry import (
     solve_carry,
 )
 from deliversim.tasks.coordinates import derivative_map
-from deliversim.tasks.deliver import MIRROR
 
 
 @pytest.fixture(scope="module")

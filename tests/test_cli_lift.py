@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from deliversim.cli import UNLOAD_DEFAULTS, main
+from deliversim.cli import main
 from deliversim.model.skeleton import DOF_NAMES
 from deliversim.motion.io import trajectory_columns
+from deliversim.tasks.settings import UNLOAD_DEFAULTS
 
 CONTRACT = (
     ["time", "phase"]

@@ -10,14 +10,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from deliversim.cli import UNLOAD_DEFAULTS
 from deliversim.cli_errors import UsageError
 from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.dynamics.numeric import inverse_dynamics
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, SIDES
 from deliversim.tasks.contact import BOX_CLEARANCE
 from deliversim.tasks.lift import SolveFailedError, lift_problem, solve_lift
-from deliversim.tasks.settings import REACH_TOL, REACHABLE, THESIS_LIFT_CASES, LiftSettings, Numerics, reach_gap
+from deliversim.tasks.settings import (
+    REACH_TOL,
+    REACHABLE,
+    THESIS_LIFT_CASES,
+    UNLOAD_DEFAULTS,
+    LiftSettings,
+    Numerics,
+    reach_gap,
+)
 
 THESIS_CASES = THESIS_LIFT_CASES
 UNLOAD = LiftSettings(**UNLOAD_DEFAULTS)  # the baseline lift, reversed (deliversim unload)

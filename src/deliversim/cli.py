@@ -43,9 +43,6 @@ def _cmd_validate(args) -> int:
     return 0 if report["passed"] else 1
 
 
-UNLOAD_DEFAULTS = {"d1": 0.2, "h1": 1.0, "d2": 0.5, "h2": 0.3}  # the baseline lift, reversed
-
-
 def _cmd_lift(args) -> int:
     from deliversim.config import resolve_run_config
     from deliversim.jobs import check_outputs, finish_run
@@ -81,6 +78,8 @@ def _add_run_outputs(p: argparse.ArgumentParser, default_out: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from deliversim.tasks.settings import UNLOAD_DEFAULTS
+
     p = _Parser(prog="deliversim", description=__doc__)
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     m = sub.add_parser("model", help="print the model summary; --write-mjcf writes the MuJoCo twin")

@@ -17,8 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from deliversim.cli import UNLOAD_DEFAULTS
 from deliversim.cli_errors import UsageError
+from deliversim.tasks.settings import UNLOAD_DEFAULTS
 
 SPEED_TASKS_NOTE = "walking speed applies to tasks that walk (carry, deliver)"
 

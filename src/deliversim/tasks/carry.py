@@ -80,6 +80,7 @@ from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.bspline import fit
 from deliversim.motion.motion import Motion, concatenate
+from deliversim.motion.shift import shift_motion
 from deliversim.tasks.contact import box_clear_of_body
 from deliversim.tasks.coordinates import foot_space_map, foot_space_of
 from deliversim.tasks.discomfort import discomfort
@@ -426,6 +427,4 @@ def _carry_guess(skel: Skeleton, pb: CompiledPhase, L: float, box_mass: float) -
 
 def mirrored_steps(step: Motion, step_length: float, n: int) -> Motion:
     """n steps from one solved step: step k is shifted k step lengths and mirrored when k is odd."""
-    from deliversim.tasks.deliver import shift_motion
-
     return concatenate([shift_motion(step, k * step_length, k % 2 == 1, "carry") for k in range(n)])

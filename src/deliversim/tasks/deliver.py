@@ -22,6 +22,7 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
+from deliversim.motion.shift import shift_motion
 from deliversim.tasks import progress, threads
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
@@ -33,7 +34,6 @@ from deliversim.tasks.carry import (
     walking_guess,
 )
 from deliversim.tasks.coordinates import foot_space_of
-from deliversim.tasks.gait import mirror_forces
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import SolveResult
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
@@ -51,9 +51,6 @@ from deliversim.tasks.transition import (
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 MAX_STEPS = 20
-
-# Joint-space mirror: swap right (6..9) and left (10..13) leg DOFs.
-MIRROR = np.array([0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 6, 7, 8, 9])
 
 
 @dataclass(frozen=True)
@@ -109,14 +106,6 @@ class DeliveryOutcome:
 
     def summary(self) -> dict:
         return {name: o.summary() for name, o in self.phases.items()}
-
-
-def shift_motion(m: Motion, dy: float, mirror: bool, phase: str, t0: float = 0.0) -> Motion:
-    q, qd, qdd, tau, f = m.q.copy(), m.qd, m.qdd, m.tau, m.f_contact
-    if mirror:
-        q, qd, qdd, tau, f = q[:, MIRROR], qd[:, MIRROR], qdd[:, MIRROR], tau[:, MIRROR], mirror_forces(f)
-    q[:, 0] += dy
-    return Motion(m.skeleton, m.time + t0, q, qd, qdd, tau, f, m.box_mass, np.array([phase] * len(m.time)))
 
 
 def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray]:

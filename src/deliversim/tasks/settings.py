@@ -97,16 +97,19 @@ class LiftSettings:
         return asdict(self)
 
 
+UNLOAD_DEFAULTS = {"d1": 0.2, "h1": 1.0, "d2": 0.5, "h2": 0.3}  # m: the baseline lift, reversed (deliversim unload)
+
+
 @lru_cache(maxsize=4)
 def _reach_solver(skel: Skeleton):
     """min |hand - box|^2 over the pelvis pose, spine and arm with both feet flat (ankles at
     y = 0), the planted legs within their joint limits and extension bound, the box clear
-    of the body (tasks.contact); kinematics only (no balance, no torques)."""
+    of the body (tasks.clearance); kinematics only (no balance, no torques)."""
     import casadi as ca
 
     from deliversim.dynamics.functions import dynamics_functions
     from deliversim.model.skeleton import N_DOF
-    from deliversim.tasks.contact import BOX_CLEARANCE
+    from deliversim.tasks.clearance import BOX_CLEARANCE
     from deliversim.tasks.coordinates import MAX_LEG_EXTENSION, planted_map
 
     fns = dynamics_functions(skel)
