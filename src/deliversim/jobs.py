@@ -6,7 +6,7 @@ step succeeded: a bad input or a failed solve leaves nothing behind.
 
 from __future__ import annotations
 
-import os
+import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -14,21 +14,19 @@ from pathlib import Path
 import numpy as np
 
 from deliversim import __version__
-from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.io import atomic_dir, write_json, write_trajectory_csv
 from deliversim.motion.motion import Motion
+from deliversim.output_paths import check_out_dir, check_out_file
 
 
 def check_outputs(out: str | Path, rerun: str | None, video: str | None) -> None:
-    """Refuse output paths that cannot work, before any solve."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} is a file; give a folder (it is created if missing)")
-    if rerun is not None and not str(rerun).endswith(".rrd"):
-        raise UsageError(f"--rerun {rerun}: the recording file must end in .rrd")
-    if video is not None and not str(video).endswith(".mp4"):
-        raise UsageError(f"--video {video}: the video file must end in .mp4")
+    """Refuse output paths that cannot be written (deliversim.output_paths), before any solve."""
+    check_out_dir(out)
+    if rerun is not None:
+        check_out_file(rerun, "--rerun", ".rrd")
+    if video is not None:
+        check_out_file(video, "--video", ".mp4")
 
 
 def summary(skel: Skeleton, command: str, inputs: dict, motion: Motion, phases: dict) -> dict:
@@ -121,7 +119,7 @@ def write_run(
     for src_rel, dest in moves:
         src = out / src_rel.name
         dest.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(src, dest) if src.exists() else None
+        shutil.move(src, dest) if src.exists() else None  # also across file systems
     return out
 
 

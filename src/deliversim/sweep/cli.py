@@ -46,10 +46,12 @@ def _progress(done: int, total: int, case: dict, row: dict) -> None:
 
 
 def cmd_sweep(args) -> int:
+    from deliversim.output_paths import check_out_dir
     from deliversim.sweep.run import run_sweep
     from deliversim.sweep.spec import resolve_sweep_spec
 
     spec = resolve_sweep_spec(args)
+    check_out_dir(args.out)  # before the cluster starts
     n = len(spec.cases())
     if not args.quiet:
         where = spec.scheduler or f"a LocalCluster of {spec.workers} workers"

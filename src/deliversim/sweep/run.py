@@ -21,6 +21,7 @@ from pathlib import Path
 from deliversim import __version__
 from deliversim.cli_errors import UsageError
 from deliversim.motion.io import atomic_dir, write_json
+from deliversim.output_paths import check_out_dir
 from deliversim.sweep.plots import write_sweep_figures
 from deliversim.sweep.spec import SweepSpec
 from deliversim.sweep.store import clean_row, load_case, save_case
@@ -129,8 +130,7 @@ def run_sweep(spec: SweepSpec, out: str | Path,
               progress: Callable[[int, int, dict, dict], None] | None = None) -> SweepReport:
     """Run (or resume) the sweep into ``out``; progress(done, total, case, row) per case computed."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} is a file; give a folder (it is created if missing)")
+    check_out_dir(out)
     cases = spec.cases()
     stored = {c["id"]: load_case(out, c) for c in cases}
     pending = [c for c in cases if stored[c["id"]] is None]
