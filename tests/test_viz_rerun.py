@@ -18,6 +18,7 @@ from deliversim.model.skeleton import DOF_NAMES
 from deliversim.motion.fixtures import arm_raise
 from deliversim.motion.motion import concatenate
 from deliversim.viz import log_rerun, trace_from_motion
+from deliversim.viz.rerun_log import FOV_Y
 from deliversim.viz.style import CHAINS
 
 RERUN = Path(sys.executable).with_name("rerun")
@@ -134,6 +135,42 @@ def test_blueprint_has_side_view_and_time_series(rrd):
     assert kinds.count("3D") == 1
     assert kinds.count("TimeSeries") >= 8
     assert any("Knee torque" in n for n in names) and any("Vertical GRF" in n for n in names)
+
+
+def _eye(path) -> dict[str, np.ndarray]:
+    """The side view's EyeControls3D fields, read back from the recording's blueprint."""
+    reader = RrdReader(path)
+    (bp,) = reader.blueprints()
+    for ch in reader.store(store=bp).stream():
+        rb = ch.to_record_batch()
+        if "EyeControls3D:position" in rb.schema.names:
+            return {n.split(":")[1]: np.asarray(rb.column(n).to_pylist()[0][0]) for n in rb.schema.names
+                    if n.startswith("EyeControls3D:")}
+    raise AssertionError("no EyeControls3D in the blueprint")
+
+
+def test_side_view_frames_the_whole_body_over_the_whole_motion(skeleton, tmp_path):
+    """A fixed camera from the side (+x), every body point of every sample inside Rerun's
+    field of view, the body not lost in a far view (it fills at least a third of it)."""
+    a = arm_raise(skeleton, duration=0.4, rate=50.0)
+    walked = dataclasses.replace(a, q=a.q + np.r_[1.5, np.zeros(13)] * np.linspace(0, 1, len(a.time))[:, None])
+    path = log_rerun(tmp_path / "walk.rrd", walked)
+    eye = _eye(path)
+    assert "tracking_entity" not in eye  # Rerun's tracking zooms in on the entity
+    view = eye["look_target"] - eye["position"]
+    dist = np.linalg.norm(view)
+    view = view / dist
+    assert np.degrees(np.arccos(-view[0])) < 20.0  # from the side, looking along -x
+    right = np.cross(view, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, view)
+    pts = np.concatenate([v for v in walked.points().values()])
+    rel = np.column_stack([np.zeros(len(pts)), pts]) - eye["position"]
+    depth = rel @ view
+    half = np.tan(FOV_Y / 2)
+    assert np.all(np.abs(rel @ right) / depth < half) and np.all(np.abs(rel @ up) / depth < half)
+    height = pts[:, 1].max() - pts[:, 1].min()
+    assert height / (2 * half * dist) > 1 / 3
 
 
 def test_prediction_only_recording_has_no_mujoco(motion, tmp_path):

@@ -18,8 +18,8 @@ y forward, z up, m; each side drawn at its own x, as in the MuJoCo twin):
     log/phase                   TextLog: one entry where each phase starts
 
 Every temporal entity has one row per sample (prediction: N, mujoco: M) on the ``time``
-timeline (duration, s). The file opens on a blueprint: a side view of both skeletons,
-torque and GRF plots, the phase log.
+timeline (duration, s). The file opens on a blueprint: a side view of both skeletons that
+frames the whole body over the whole motion (side_eye), torque and GRF plots, the phase log.
 """
 
 from __future__ import annotations
@@ -57,6 +57,11 @@ GRF_X = {"r": 0.30, "l": -0.30}  # m, lateral drawing position of CoP and GRF ar
 # Per source: colour strength (1 = as is, less = blended towards white), strip radius (m).
 # Rerun draws lines opaque, so the replay is told apart by light colours and thick lines.
 _LOOK = {"prediction": (1.0, 0.012), "mujoco": (0.45, 0.024)}
+# Side view (side_eye): Rerun's default vertical field of view (its Eye::DEFAULT_FOV_Y), the
+# camera's turn from +x towards -y (so the two sides and the GRF arrows separate) and up.
+FOV_Y = np.radians(55.0)
+EYE_YAW, EYE_PITCH = np.radians(11.0), np.radians(8.0)
+FRAME_MARGIN = 0.15  # m around the body's points
 
 
 def _series_color(name: str, source: str) -> list[int]:
@@ -149,17 +154,34 @@ def _plot(name: str, paths: list[str], unit: str, legend: bool = False) -> rrb.T
                               plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend))
 
 
+def side_eye(points: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(eye position, look target) (3,) m of a fixed side view that frames the whole body
+    over the whole motion: points name -> (N, 2) (y, z) m, as Motion.points(). The eye is
+    on +x, EYE_YAW towards the back and EYE_PITCH above the target, far enough that the
+    box around every point (plus FRAME_MARGIN) fits in Rerun's FOV_Y (and as wide)."""
+    yz = np.concatenate([np.asarray(v)[:, :2] for v in points.values()])
+    lo = np.array([yz[:, 0].min() - FRAME_MARGIN, 0.0])
+    hi = np.array([yz[:, 0].max() + FRAME_MARGIN, yz[:, 1].max() + HEAD_RADIUS + FRAME_MARGIN])
+    target = np.array([0.0, *(lo + hi) / 2])
+    # The box's corners seen from the eye must lie within half the field of view; from a
+    # yawed and pitched eye the near corners come closer, hence the factor 1.15.
+    dist = 1.15 * float(np.max(hi - lo)) / (2 * np.tan(FOV_Y / 2))
+    d = np.array([np.cos(EYE_PITCH) * np.cos(EYE_YAW), -np.cos(EYE_PITCH) * np.sin(EYE_YAW), np.sin(EYE_PITCH)])
+    return target + dist * d, target
+
+
 def blueprint(prediction: Motion, with_mujoco: bool) -> rrb.Blueprint:
     """The layout the file opens on.
 
-    Left: side view of world/ (camera on +x, 11 degrees towards the front so that the
-    two sides and the GRF arrows separate; it follows the predicted CoM), phase log and
-    joint angles below. Right: a grid of torque plots (spine, shoulder and elbow, hip,
-    knee, ankle, MTP) and GRF (vertical, fore-aft), legends off (they hide the curves; the
-    side view's name says the colours: right blue, left red, the MuJoCo replay lighter).
+    Left: side view of world/ (a fixed camera on +x that frames the whole body over the
+    whole motion, side_eye), phase log and joint angles below. Right: a grid of torque
+    plots (spine, shoulder and elbow, hip, knee, ankle, MTP) and GRF (vertical, fore-aft),
+    legends off (they hide the curves; the side view's name says the colours: right
+    blue, left red, the MuJoCo replay lighter).
     """
-    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=(2.3, -0.45, 1.15), look_target=(0.0, 0.0, 0.8),
-                            eye_up=(0.0, 0.0, 1.0), tracking_entity="world/prediction/com")
+    position, target = side_eye(prediction.points())
+    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target,
+                            eye_up=(0.0, 0.0, 1.0))
     title = "Side view; right blue, left red" + ("; dark: prediction, light: MuJoCo replay" if with_mujoco else "")
     side = rrb.Spatial3DView(name=title, origin="world", eye_controls=eye, background=[255, 255, 255],
                              line_grid=rrb.LineGrid3D(visible=True, spacing=0.25, color=[200, 200, 200, 255]))
