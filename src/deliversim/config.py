@@ -1,38 +1,15 @@
 """Config files (TOML) for the commands: read, check, merge with the command line, write back.
 
-A run command (``deliversim lift`` / ``unload``) reads ``--config FILE.toml`` with up to
-three tables, all optional::
-
-    [lift]          # the command's name: [unload] for unload
-    d1 = 0.5        # box start: distance from the ankles (m)
-    h1 = 0.3        # box start: height above the floor (m)
-    d2 = 0.2
-    h2 = 1.0
-    weight = 80.0   # N
-    duration = 1.0  # s
-
-    [numerics]      # deliversim.tasks.settings.Numerics: every field, e.g.
-    n_ctrl = 8
-    n_samples = 25
-    max_iter = 500
-
-    [niosh]         # deliversim.ergonomics.NioshTask: the task facts the motion does not give
-    frequency = 0.2            # lifts/min
-    work_duration = "short"    # short (<= 1 h), moderate (1-2 h), long (2-8 h)
-    coupling = "good"          # good, fair, poor
-    asymmetry_deg = 0.0
-    significant_control = false
-
-Precedence: an option given explicitly on the command line wins over the file, the file
-wins over the built-in default. Where outputs go (--out, --validate, --rerun, --video,
---quiet) is not an input of the prediction and stays on the command line.
-
-Unknown tables or keys, wrong types and values out of range are a UsageError with one line
-that names the file, the table and the key, and says what is allowed (exit 2).
-
-The resolved configuration (every input, numerics included) is recorded in summary.json
-under "config" and written as resolved_config.toml into the run folder, so
+A run command reads ``--config FILE.toml`` with up to three tables, all optional: the
+command's own ([lift], [unload], [carry], [deliver]: the fields of its settings class),
+[numerics] (deliversim.tasks.settings.Numerics) and [niosh] (deliversim.ergonomics.NioshTask).
+Precedence: an option typed on the command line wins over the file, the file over the
+built-in default; output options stay on the command line. Unknown tables or keys, wrong
+types and values out of range are a UsageError naming the file, table and key (exit 2).
+The resolved configuration goes into summary.json ("config") and resolved_config.toml, so
 ``deliversim lift --config runs/lift/resolved_config.toml`` repeats the run exactly.
+
+The format, with an example: docs/config.md.
 """
 
 from __future__ import annotations

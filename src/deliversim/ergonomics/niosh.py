@@ -1,35 +1,17 @@
 """The revised NIOSH lifting equation: recommended weight limit (RWL) and lifting index (LI).
 
-Source: Waters TR, Putz-Anderson V, Garg A, Fine LJ (1993), "Revised NIOSH equation for
-the design and evaluation of manual lifting tasks", Ergonomics 36(7):749-776; and the
-Applications Manual for the Revised NIOSH Lifting Equation, DHHS (NIOSH) Publication
-No. 94-110 (1994, revised 9/2021), section 1.3 (p. 7), Table 5 (FM, p. 15), Table 7
-(CM, p. 18).
-
     RWL = LC * HM * VM * DM * AM * FM * CM,    LI = load weight / RWL
 
-Metric form (lengths in cm, weights in kg):
+Source: Waters, Putz-Anderson, Garg & Fine (1993), Ergonomics 36(7):749-776, and the
+Applications Manual, DHHS (NIOSH) Publication No. 94-110 (1994, revised 9/2021): section
+1.3 (p. 7), Table 5 (FM, p. 15), Table 7 (CM, p. 18). Metric form (cm, kg) by default,
+``units='us'`` (in, lb) for the manual's worked examples. H: hands from the midpoint
+between the ankles; V: hand height; D: vertical travel; A: asymmetry angle (deg). The RWL
+is evaluated at the origin, and also at the destination when the task needs significant
+control there (the lower governs). Defaults, an occasional lift: 0.2 lifts/min, short work
+duration, good coupling (FM = CM = 1).
 
-    LC = 23 kg
-    HM = 25 / H          H set to 25 when below 25 cm; HM = 0 above 63 cm
-    VM = 1 - 0.003 |V - 75|                     VM = 0 above 175 cm
-    DM = 0.82 + 4.5 / D  D set to 25 when below 25 cm; DM = 0 above 175 cm
-    AM = 1 - 0.0032 A    A in degrees;          AM = 0 above 135 degrees
-    FM, CM from Tables 5 and 7
-
-The U.S. customary form (inches, pounds: LC = 51 lb, HM = 10/H, VM = 1 - 0.0075|V - 30|,
-DM = 0.82 + 1.8/D) is available as ``units='us'`` so the manual's worked examples can be
-checked with their own numbers.
-
-H: horizontal distance of the hands from the midpoint between the ankles; V: vertical hand
-height above the floor; D: vertical travel |V_destination - V_origin|; A: asymmetry angle.
-Lifting and lowering are treated alike (manual, p. 6). The RWL is evaluated at the origin,
-and also at the destination when the task needs significant control there; the lower of
-the two then governs (manual, pp. 21 and 26). FM uses V at the origin (manual, p. 15); CM
-uses V at the point evaluated (manual, Example 4).
-
-Defaults (an occasional lift): frequency 0.2 lifts/min (once per 5 min or less), short
-work duration (<= 1 h, with at least as much recovery), good coupling: FM = CM = 1.
+The factors' formulas and bounds, and which V each table uses: docs/ergonomics.md.
 """
 
 from __future__ import annotations

@@ -4,27 +4,12 @@ A grid value list is written ``40,80,120`` (a list), ``0.6:1.2:4`` (4 values fro
 1.2, ends included) or a single number; in TOML also as an array (``weight = [40, 80]``).
 The cases are the Cartesian product of the swept parameters' values, in the order the
 parameters are listed by the task (weight, duration, d1, h1, d2, h2[, speed]), over base
-settings from the task's table ([lift] or [unload]), [numerics] and [niosh].
-
-Config file (all tables optional)::
-
-    [sweep]
-    task = "lift"            # a registered task kind (deliversim.sweep.tasks)
-    weight = [40, 80, 120]   # N
-    duration = "0.6:1.2:4"   # s
-    workers = 2              # LocalCluster worker processes
-    scheduler = "tcp://10.0.0.5:8786"   # an existing Dask cluster instead (optional)
-
-    [lift]                   # base values of the parameters not swept
-    d1 = 0.45
-    [numerics]
-    max_iter = 300
-    [niosh]
-    coupling = "fair"
+settings from the task's table ([lift] or [unload]), [numerics] and [niosh]. [sweep] also
+takes task, workers and scheduler (an existing Dask cluster's address).
 
 Precedence as for the run commands: command line > file > defaults. Every grid value is
 range-checked (the task's own settings.validate()) before anything runs; a bad value is a
-UsageError naming the option or the file and table.
+UsageError naming the option or the file and table. An example file: docs/config.md.
 """
 
 from __future__ import annotations

@@ -6,66 +6,16 @@ speed. Contact schedule (fractions of the step, on spline knots):
     right (leading)   flat [0, 0.7], heel off pivoting on the ball [0.7, 1]
     left (trailing)   pivoting on the ball [0, 0.2] (push-off), swing (0.2, 1), lands at 1
 
-Double support is the first 20% of the step (10% of the gait cycle per double support,
-as in normal walking). Symmetry: at s = 1 the legs have swapped roles, the upper body
-repeats and the body has advanced by one step length, in positions, velocities and
-contact forces (and in the upper-body accelerations); the next step is the
-mirror image. The box offset from the pelvis point
-(d forward, h up) is a design variable: the hand holds it within BOX_BAND of that offset.
-The box is carried, not swung: it keeps its orientation (the forearm's absolute angle
-phi, a third design variable) for the whole step, exactly, as two hands holding a box do.
-Without this the 2-D model, whose single arm chain has one redundant DOF for a hand
-position, swings the elbow by ~100 deg per step to trade angular momentum with the legs.
-Objective: eq 5.1 (normalised dynamic effort) plus c_j times the leg joints' discomfort
-(eq 6.1's term about the standing posture, legs straight) plus the force regularisation;
-CarrySettings.discomfort = c_j, default C_DISCOMFORT_CARRY = 0.1 (the transitions use 1,
-which here makes a shuffle); 0 is eq 5.1 alone. Why (80 N, 1.2 m/s, from the automatic
-guess, measured with the pelvis and trunk free): effort alone converges to a
-high-stepping local optimum (effort 0.099, swing-knee flexion 87 deg, hip range 93 deg;
-normal walking 60-65 and 40-45), a knee flexed in swing costing the torque-squared effort
-nothing. With c_j = 0.1 IPOPT finds a step of lower
-effort (0.085) with a 49 deg swing knee and an 82 deg hip range; c_j = 0.03 gives 56 deg
-at 0.084, but from its steps the start transition fails at 100 and 120 N (IPOPT:
-restoration failed); 0.2 gives 43 deg and 1.0 a 23 deg shuffle.
-Upper body: the pelvis pitch stays within PELVIS_ROCK and the trunk's absolute pitch
-within TRUNK_ROCK of their heel-strike values (ranges <= 4 and 5 deg, as in normal
-walking; their means are free). Without them the nearly free spine rocks the pelvis by
-20-25 deg and pitches the trunk at ~130 deg/s at heel strike, a step that the start
-transition cannot reach from standing at 1.0 and 1.3 m/s.
-Step length: by default the step dynamically similar to normal walking for this model's
-0.778 m legs (default_step_length: 0.54 m at 1.2 m/s). With the adult fit used before
-(0.65 m at 1.2 m/s, 0.84 leg lengths here) the stance knee crouched to 51 deg in loading
-and the hip range was 73 deg (80 N, 1.2 m/s); at 0.54 m they are 42 and 58 deg (a
-second local optimum, 34 and 59 deg, costs 5% more: 0.0833 vs 0.0795). The start
-transition reaches so short a step only as two steps (tasks/transition.py).
-What none of this changes: the swing leg lands with the knee flexed ~24 deg (normal ~5)
-and the stance knee flexes further in loading (~42 deg at 1.2 m/s; normal 15-20). It is
-the effort's optimum here, not a bad basin (from a step solved with the stance knee capped
-at 30 deg IPOPT returns to it), nor the ankle's 20 deg dorsiflexion limit (35 deg gives
-the same) nor the force regularisation (1e-4 gives the same) nor the resolution (20 knot
-intervals: 43 deg) nor a penalty on joint power (the same knee). Nor is it the missing
-impact: with a rigid, inelastic touch-down allowed at heel strike (impulses at the landing
-foot within the friction cone and dissipative, the foot at rest after them; prototype at
-0.65 m), IPOPT returns to the same step with zero impulse; with a heel rocker allowed (the
-foot landing on its heel and rolling about it over [0, 0.1] or [0, 0.2]) it lands flat
-anyway, at 3-8% more objective. Bounding the stance knee instead (80 N, 1.2 m/s, 0.54 m):
-at 20 deg the knee profile takes the normal shape (loading 20, pre-swing 35, swing 68,
-landing 15 deg) but the objective rises by 58%, the peak vertical GRF from 1113 to 1444 N,
-the knee extension torque from 143 to 236 N m and the elbow torque from 50 to 92 N m, and
-the 1.4 m/s step has no solution (at 25 deg: +26%, and none at 1.4 m/s either). The
-crouch is how this model (torque-driven, rigid feet, no tendons) walks at least effort,
-and forcing the normal knee makes its kinetics less human, so the step is not bounded.
-Also ruled out (80 N, 1.2 m/s, from the seed): the box (1 N: 43 deg); a metabolic-like
-cost of joint work (positive work / 0.25 + negative / 1.2, c_w = 0.3: 41 deg, effort
-+38%); a longer double support (toe-off at 0.3: 45 deg, objective 0.122 against 0.0795);
-the trailing heel raised by >= 15 or 30 deg at opposite heel strike (44 and 48 deg); the
-landing knee held at <= 15 or 8 deg (it flexes to 39-40 deg in loading anyway, for 14 and
-74% more objective); a penalty on joint accelerations (48 deg). The mechanism: the leading
-leg lands with the knee bent ~23 deg while the trailing one stays straight (knee at 5 deg,
-ankle at its dorsiflexion limit) through double support, the reverse of people, and the
-stance vertical GRF sinks to 0.39 body weights just before heel strike, where people
-push off at ~1.1. Effort alone from the seed (c_j = 0) gives a 58 deg swing knee (near
-normal) with the same 43 deg stance knee.
+Symmetry: at s = 1 the legs have swapped roles and the body has advanced one step length,
+in positions, velocities, contact forces and upper-body accelerations; the next step is
+the mirror image. The box is held level (the forearm's absolute angle phi) within BOX_BAND
+of an offset (d, h) from the pelvis point; d, h and phi are design variables. Objective:
+eq 5.1 plus c_j times the legs' joint discomfort about standing (CarrySettings.discomfort,
+default C_DISCOMFORT_CARRY) plus the force regularisation. The pelvis and the trunk pitch
+by at most PELVIS_ROCK and TRUNK_ROCK from their heel-strike values.
+
+Why each choice, and how the step compares with normal walking (a crouch: the stance knee
+flexes ~42 deg in loading): docs/findings/carrying.md.
 """
 
 from __future__ import annotations
@@ -104,60 +54,35 @@ THESIS_LEG_LENGTH = 0.383 + 0.395  # m, thigh + shank (Table 2.2): the hip heigh
 GRAVITY = 9.81  # m/s^2
 SPEED_RANGE = (0.3, 2.0)  # m/s; above ~2 m/s people run (walk-run transition)
 STEP_RANGE = (0.2, 1.0)  # m, step length (the default is 0.24 m at 0.3 m/s)
-# steps/min. The default step at the walk-run transition (Froude number 0.5, ~1.95 m/s for
-# these legs) is a cadence of 163: shorter legs step faster.
+# steps/min; the default step at the walk-run transition (~1.95 m/s here) is a cadence of 163
 CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
-# Where a box is carried: in front of the trunk, up to shoulder height. Without these bounds
-# effort is least with the box held overhead on a straight arm (no elbow or shoulder
-# moment), which nobody does with a 0.24 m box. d: forward of the hips; h: above the hips (m).
-# The optimum sits at d = 0.20, h = 0.40: the box's centre 5.5 cm above the shoulder (trunk
-# link 0.345 m), the hand over the elbow and the box in front of the face. With h <= 0.225
-# (the box's top at the shoulders) the step costs 3% more, but the start transition then
-# drives the elbow and the shoulder to their torque limits for both 80 and 160 N (issue 4).
+# m, where a box is carried: d forward of, h above the hips (in front of the trunk, up to the
+# shoulders; unbounded, the box goes overhead). Why these: docs/findings/carrying.md.
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
-# Pelvis pitch while walking: bounded as in the data file (+-30 deg; the thesis locks it at
-# 0, lifting needs it). With effort alone the bound picked the local optimum (0.102 at
-# +-30 deg, 0.0795 at +-20, 0.129 at +-15, 0.0887 at +-10), but the start transition from the
-# lift's final posture (pelvis at -28 deg) reaches none of the +-10 and +-20 deg steps: their
-# spine must leave its 0 deg limit at ~1.6 rad/s at heel strike, which the transition's
-# longer knot intervals cannot do within the control-point bounds (IPOPT: locally
-# infeasible, end state 3-5 mm short).
+# rad, |pelvis pitch| while walking, as in the data file (the thesis locks it at 0; tighter
+# bounds give steps the start cannot reach: docs/findings/carrying.md).
 PELVIS_TILT_BOUND = np.radians(30.0)
-# How far the pelvis pitch may move in a step from its value at heel strike (its mean is
-# free): +-2 deg, a range of at most 4 deg, as in normal walking (Winter 1991: ~4 deg). The
-# spine torque is nearly free in the normalised effort (Table 2.4's +-500 N m), so without
-# this the step rocks the pelvis by 20-25 deg against the spine to widen the hips' reach
-# for 2% less objective (80 N, 1.2 m/s, trunk unbounded: 0.1023 vs 0.1043).
+# rad, how far the pelvis pitch moves in a step from heel strike: a 4 deg range, as in normal
+# walking (Winter 1991); without it the pelvis rocks 20-25 deg (docs/findings/carrying.md).
 PELVIS_ROCK = np.radians(2.0)
-# The same for the trunk's absolute pitch (pelvis + spine): normal walking pitches the
-# trunk by a few degrees a stride (~3 deg, Thorstensson et al. 1984). Without it the
-# trunk pitches forward at ~130 deg/s at heel strike (the spine absorbing the landing),
-# which the start transition cannot reach from standing at 1.0 and 1.3 m/s (IPOPT:
-# infeasible; with those rates set to 0 it solves).
+# rad, the same for the trunk's absolute pitch (pelvis + spine; ~3 deg a stride,
+# Thorstensson et al. 1984); without it the trunk whips at heel strike (findings/carrying.md).
 TRUNK_ROCK = np.radians(2.5)
-# The cold start first solves the step with the stance knee capped at this flexion (rad),
-# then releases the cap from there, primal and dual (a homotopy in the constraint):
-# straight from the kinematic guess IPOPT does not converge in 1500 iterations (80 N,
-# 1.2 m/s); through the cap it takes 148 + 44 (788 if released without the multipliers)
-# and ends at the same optimum as a restarted uncapped solve (objective 0.1173; a cap at
-# 40 or 50 deg ends at 0.1464).
+# rad, the cold start solves with the stance knee capped here first, then releases the cap
+# (primal and dual); straight from the guess IPOPT does not converge (findings/carrying.md).
 COLD_STANCE_KNEE_CAP = np.radians(30.0)
 NO_CAP = np.pi  # beyond the knee's range (120 deg): the constraint is inactive
 
 
 def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> float:
     """Step length (m) at a walking speed (m/s) for legs of leg_length (m, hip height):
-    Alexander's dynamic similarity of walking, stride = 2.3 leg Fr^0.3 with the Froude
-    number Fr = v^2 / (g leg) (Alexander 1984), halved for a step. For this model's
-    0.778 m legs: 0.49 / 0.54 / 0.60 m at 1.0 / 1.2 / 1.4 m/s (cadences of 123, 133 and
-    141 steps/min); for 0.92 m adult legs it gives the 0.61 m of normal walking at 1.2 m/s.
-    The adult fit used before (0.35 + 0.25 v, Grieve & Gear 1966: 0.65 m at 1.2 m/s) is
-    0.84 leg lengths here, a long step for these legs, and the stance knee crouched to
-    51 deg in loading with a 73 deg hip range (80 N, 1.2 m/s)."""
+    Alexander's dynamic similarity, stride = 2.3 leg Fr^0.3, Fr = v^2 / (g leg) (Alexander
+    1984), halved. Here 0.49 / 0.54 / 0.60 m at 1.0 / 1.2 / 1.4 m/s; the adult fit used
+    before is a long step for these legs (docs/findings/carrying.md)."""
     froude = speed**2 / (GRAVITY * leg_length)
     return 1.15 * leg_length * froude**0.3
 
@@ -165,10 +90,9 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 def carry_numerics() -> Numerics:
     """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), 21 samples.
 
-    The force regularisation is 1e-2 (1e-4 for the lift): double support leaves the split
-    between the feet flatter than in a lift, and IPOPT needed 116 instead of 240-380
-    iterations with it on the baseline step. The legs are checked against overstretching at
-    the quarter points between samples (deliversim.tasks.problem)."""
+    Force regularisation 1e-2 (1e-4 for the lift): double support leaves the split between
+    the feet flatter (docs/findings/carrying.md). The legs are checked against
+    overstretching at the quarter points between samples (deliversim.tasks.problem)."""
     return Numerics(n_ctrl=13, n_samples=21, force_regularisation=1e-2, max_iter=1500, checks_per_interval=3)
 
 

@@ -1,33 +1,16 @@
 """Warm starts from a library of converged phases (primal and dual), shipped with the package.
 
-Walking phases need hundreds of IPOPT iterations from a kinematic first guess (and the
-1.4 m/s step none from it at all); from a converged neighbour they need a few dozen, and
-from a converged point of the same inputs two or three. So every phase solve first tries
-a warm start from the nearest stored seed of the same problem structure and falls back to
-the automatic guess if that fails. The answer is always IPOPT's, on the current problem,
-with the same convergence and violation checks; a seed only decides where IPOPT starts
-(``SolveResult.start`` says which, and the run's summary.json records it).
+Every phase solve first starts IPOPT from stored seeds of the same problem structure: a
+convex blend of the BLEND_SEEDS nearest (distance between packed parameters, scaled by
+PARAM_SCALES), else the nearest, else a homotopy from it, else the automatic guess. The
+answer is always IPOPT's, on the current problem, with the same convergence and violation
+checks; a seed only decides where IPOPT starts (``SolveResult.start`` says which, and the
+run's summary.json records it).
 
-Seeds are made by ``scripts/make_seeds.py`` (thesis cases, by continuation) and stored as
-``data/seeds/<phase>__<case>.npz``: x, lam_x, lam_g, the packed parameters and the
-structure key of the problem. A seed whose key differs from the current problem's is
-ignored (tests/test_seeds.py fails until they are regenerated).
-
-Nearest: the smallest scaled distance between the packed parameter vectors, each
-parameter divided by its scale in PARAM_SCALES (default 1: angles in rad, lengths in m).
-
-Between seeds, the first start is a blend: the convex combination of the BLEND_SEEDS
-nearest seeds (primal and dual) whose parameters come closest to the requested ones (a
-secant predictor of how the optimum moves with the inputs). With the old library (six
-deliveries), the start transition of 90 N at 1.1 m/s took 28 iterations from the blend
-where the nearest seed took 62, and the stop transition 11 instead of 23. An
-unconstrained affine blend of all six (weights -2.99 to 3.08) came closer in parameters
-but took 61 and 87: hence convex. With the grid of scripts/make_seeds.py, blends of up to
-6 seeds took 18-25 start-transition iterations for the four inputs between the seeds of
-scripts/bench_delivery.py, blends of up to 3 took 15-31. A blend is no better than its
-seeds' basins: where neighbouring seeds sit in different local optima (the lift's final
-posture changes between 80 and 100 N, the carrying step's heel-strike velocities between
-1.0 and 1.1 m/s) the blend lies between two optima and IPOPT needs ~20-30 iterations.
+Seeds are made by ``scripts/make_seeds.py`` and stored as ``data/seeds/<phase>__<case>.npz``:
+x, lam_x, lam_g, the packed parameters and the structure key of the problem. A seed whose
+key differs from the current problem's is ignored (tests/test_seeds.py fails until they are
+regenerated). Why blends, and why convex: docs/findings/seeds.md.
 """
 
 from __future__ import annotations

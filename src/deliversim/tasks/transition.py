@@ -1,38 +1,22 @@
 """Transition steps (thesis chapter 6): from standing to the carrying gait and back.
 
 Design variables: the joint profiles (foot-space splines), the duration T and, starting,
-the length of the first step. The box stays below the carrying ceiling (BOX_CEILING). Objective
-eq 6.1: c_e * effort + c_j * joint discomfort, the discomfort being
-sum_i int ((q_i - q_hat_i) / (q_i^U - q_i^L))^2 dt over the actuated joints with q_hat the
-mean of the initial and final joint angles. C_EFFORT = C_DISCOMFORT = 1 (the thesis gives
-no values). With c_j = 0.1 the one-step start of earlier versions flung the swing leg and
-the arm to their limits for momentum (knee 120 deg, hip 97 deg flexion, shoulder
--175 deg); with 1 it still swung the box up to head height and turned it by ~130 deg
-(shoulder to -149 deg), and it found no solution at all into the dynamically similar
-0.54 m carrying step (tasks/carry.py).
+the length of the first step. Objective eq 6.1: C_EFFORT * effort + C_DISCOMFORT * joint
+discomfort, sum_i int ((q_i - q_hat_i) / (q_i^U - q_i^L))^2 dt over the actuated joints,
+q_hat the mean of the initial and final joint angles. The box stays below BOX_CEILING.
 
-'start' (lift -> carry) is a gait initiation of two steps (START_LEFT, START_RIGHT below):
-both feet flat at the start, the left foot makes a first step whose length is a design
-variable (FIRST_STEP_BOUNDS: 0.6-1.0 carrying-step lengths), then the right swings past it
-and lands one carrying step ahead. It starts at the lift's final state and ends exactly at
-the carrying step's initial state (positions and velocities). At 80 N, 1.2 m/s: 1.13 s,
-effort 0.121 (objective 0.250; 0.302 with the first step fixed at 0.8 as before), the
-first step at its 0.6 bound (0.33 m), the box held in front of the chest (shoulder flexion
-at most 68 deg), knees up to 56 deg. The first step lengthens with the speed (0.65 step
-lengths at 1.3 m/s, 0.75 at 1.4 m/s). Known limits: the hips reach their 167 N m torque
-limit (Table 2.4) at the foot events, and the torques jump at the events and at the last
-sample, where the transition's accelerations are free (the elbow to 59 N m at 80 N,
-1.2 m/s; with the first step fixed at 0.8 it was 86 N m). Matching the upper body's
-accelerations at the join (tried with the fixed first step, from the 80 N seed: 913
-iterations, 3.4% more objective) only lowered that transient from 86 to 72 N m, because
-the pelvis accelerations and the contact forces still jump; so it is not imposed. From
-1.3 m/s on the elbow is at its torque limit at the last sample, and the objective rises
-steeply (80 N: 0.30 at 1.3, 0.37 at 1.35, 0.63 at 1.4 m/s, the hips at their limits too);
-at 1.4 m/s and 140 N IPOPT had not converged after 10 minutes of fallbacks.
+'start' (lift -> carry) is a gait initiation of two steps (START_LEFT, START_RIGHT): the
+left foot makes a first step of FIRST_STEP_BOUNDS carrying-step lengths, then the right
+lands one carrying step ahead. It starts at the lift's final state and ends exactly at the
+carrying step's initial state (positions and velocities).
 
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
 the right foot stays flat; the left pushes off on its ball [0, 0.2], swings and lands
 beside the right one at s = 1, where the body is at rest holding the box.
+
+Why two steps, a free first step and the ceiling, and the start's known limits (torque
+jumps at the last sample, the elbow and hips at their limits from 1.3 m/s):
+docs/findings/transitions.md.
 """
 
 from __future__ import annotations
@@ -51,35 +35,20 @@ from deliversim.tasks.gait import apply_schedule, boundary_equal, contact_mask, 
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.settings import Numerics
 
-C_EFFORT = 1.0
-C_DISCOMFORT = 1.0
+C_EFFORT = 1.0  # c_e of eq 6.1 (the thesis gives no value)
+C_DISCOMFORT = 1.0  # c_j of eq 6.1 (0.1 flings the legs and the arm: docs/findings/transitions.md)
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
-# Gait initiation takes two steps, as in people (who reach walking speed in two to three):
-# the left foot steps FIRST_STEP carrying-step lengths ahead of the standing feet, then the
-# right swings past it to land one carrying step ahead, where the carrying step begins.
-# Fractions of the transition (on knots: 20 intervals):
-#   left    flat [0, 0.3] (the anticipatory shift of the centre of mass), swing (0.3, 0.6),
-#           flat [0.6, 0.9], heel off on its ball [0.9, 1] (the carrying step's trailing foot)
+# The start's two steps, in fractions of the transition (on knots: 20 intervals):
+#   left    flat [0, 0.3], swing (0.3, 0.6), flat [0.6, 0.9], heel off on its ball [0.9, 1]
 #   right   flat [0, 0.6], heel off on its ball [0.6, 0.7], swing (0.7, 1), lands at 1
-# One step cannot do it at the dynamically similar step length (carry.default_step_length):
-# from standing to 1.2 m/s in one 0.54 m step IPOPT found no solution (1500-2400
-# iterations, root residual 10-24 N, from the guess and from the 0.65 m step's seeds).
+# (one step finds no solution into the carrying step: docs/findings/transitions.md).
 START_LEFT = (0.3, 0.6, 0.9)  # left lifts, lands, rises on its ball
 START_RIGHT = (0.6, 0.7)  # right rises on its ball, lifts
-# The left foot's first step, in carrying-step lengths, is a design variable within these
-# bounds (the extra after the box's three; the whole walk after it moves with it). It was
-# fixed at 0.8 before: at 80 N, 1.2 m/s the objective is 0.302 there against 0.250 at 0.6
-# and 0.251 at 0.5, and from 1.375 m/s on the 0.8 step had no solution while 0.6 solves at
-# 1.4 m/s (93 iterations from the 1.35 m/s seed). With a 0.5 lower bound the optimum sat
-# on it at 1.0-1.1 m/s; 0.6 keeps the first step a real step (people's first step is
-# shorter than their steady ones, but not that short).
+# The left foot's first step, in carrying-step lengths: a design variable within these bounds
+# (the extra after the box's three; the walk after it moves with it). docs/findings/transitions.md
 FIRST_STEP_BOUNDS = (0.6, 1.0)
-# A transition keeps the box (the hand) at most this far above the pelvis point (m): as
-# high as the carrying step may hold it (BOX_OFFSET_BOUNDS, BOX_BAND), or where the
-# transition starts if that is higher (box_ceiling). Without it the start transition swings
-# the box up for momentum above 1.3 m/s: shoulder flexion 95 deg at 1.35 m/s and 134 deg
-# at 1.4 m/s (80 N), the box over the head. With it, 69 and 81 deg (the objective at
-# 1.4 m/s 0.631 instead of 0.491, the elbow and the hips still at their torque limits).
+# m, the hand's highest height above the pelvis point in a transition: the carrying step's
+# (or the start's, if higher: box_ceiling); without it the box swings overhead above 1.3 m/s.
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 

@@ -1,26 +1,17 @@
 """Validation metrics over a time window (the whole motion or one phase).
 
-Inverse replay (per sample of the window):
-    tau_rel_err        max |tau_mujoco - tau_pred| over actuated joints, divided by the
-                       largest |tau_pred| of the window (at least TAU_SCALE_FLOOR_NM)
-    tau_abs_err_Nm     max |tau_mujoco - tau_pred| (N m), and per joint
-    root_residual      max |root force| MuJoCo needs on the unactuated DOFs (N or N m),
-                       and per DOF (global_y, global_z in N; global_rot in N m)
+Inverse replay, per sample: tau_rel_err (max joint torque error over the window's largest
+|tau_pred|, at least TAU_SCALE_FLOOR_NM), tau_abs_err_Nm (N m, and per joint),
+root_residual (the force MuJoCo needs on the unactuated DOFs: N, N, N m; per DOF).
 
-Forward replay (per 1 ms step of the window):
-    grf_rmse_bw        RMSE of MuJoCo's floor force against the prediction's, per foot and
-                       axis, over body weight (skeleton mass x g, box excluded)
-    tracking_rmse_deg  RMS joint angle error over the 11 actuated joints (deg), and per joint
-    feedback_share     RMS(feedback torque) / RMS(total motor torque), actuated joints
-    upright            not fallen before the window's end (see replay_forward)
-    cop_inside_share   share of (step, loaded foot) pairs whose CoP lies inside the foot's
-                       heel..toe span, more than COP_MARGIN_M from either end (a CoP on the
-                       end means the foot pivots about it)
-    cop_rmse_m         RMSE of MuJoCo's CoP against the predicted one, per foot, where both
-                       feet carry load
-    open_loop_upright_s  seconds of the window the open-loop playback stays upright
-    torque_limit_exceed_share  share of steps with any motor torque outside its ctrlrange
-    max_torque_limit_ratio     largest tau / limit (the limit on tau's side); > 1 exceeds
+Forward replay, per 1 ms step: grf_rmse_bw (MuJoCo's floor force against the predicted,
+per foot and axis, over body weight without the box), tracking_rmse_deg (11 actuated
+joints, and per joint), feedback_share (RMS feedback / RMS motor torque), upright,
+cop_inside_share (loaded feet whose CoP lies more than COP_MARGIN_M inside the heel..toe
+span), cop_rmse_m (per foot, where both carry load), open_loop_upright_s,
+torque_limit_exceed_share and max_torque_limit_ratio (tau / its limit; > 1 exceeds).
+
+What each measures and its acceptance limit: docs/validation.md.
 """
 
 from __future__ import annotations
