@@ -126,7 +126,7 @@ def test_gait_is_not_a_shuffle_nor_high_stepping(baseline):
     ~20 deg) without high-stepping (effort alone, without the discomfort term, swings it to
     87 deg). With the dynamically similar step the hip range (~58 deg) and the stance knee
     (~34-42 deg) stay well below the 73 and 51 deg of the longer adult step; the stance knee
-    still flexes too much (a known limit: README, Status)."""
+    still flexes too much (a known limit: docs/findings/carrying.md)."""
     m = baseline.motion
     deg = np.degrees(m.q)
     s = m.time / m.duration

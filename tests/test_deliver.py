@@ -153,7 +153,7 @@ def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, deliver
     (the thesis's trend; tests/test_carry.py), and over the whole delivery a larger peak
     shoulder torque. Over the whole delivery the elbow peak is larger too, but only just
     (62 against 59 N m: the 80 N start transition ends with a 59 N m elbow transient at its
-    last sample, where its acceleration is free; README, Status), so that is not asserted."""
+    last sample, where its acceleration is free; docs/findings/transitions.md), so that is not asserted."""
     from deliversim.tasks import seeds
 
     shipped = seeds.library
