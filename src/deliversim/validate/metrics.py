@@ -7,11 +7,12 @@ Inverse replay (per sample of the window):
     root_residual      max |root force| MuJoCo needs on the unactuated DOFs (N or N m),
                        and per DOF (global_y, global_z in N; global_rot in N m)
 
-Forward replay (per 1 ms step of the window):
+Forward replay (per 1 ms step of the window, up to the fall if the body fell):
     grf_rmse_bw        RMSE of MuJoCo's floor force against the prediction's, per foot and
                        axis, over body weight (skeleton mass x g, box excluded)
     tracking_rmse_deg  RMS joint angle error over the 11 actuated joints (deg), and per joint
     feedback_share     RMS(feedback torque) / RMS(total motor torque), actuated joints
+    feedback_share_per_joint  per joint {"rms": RMS(fb) / RMS(tau), "peak": max|fb| / max|tau|}
     upright            not fallen before the window's end (see replay_forward)
     cop_inside_share   share of (step, loaded foot) pairs whose CoP lies inside the foot's
                        heel..toe span, more than COP_MARGIN_M from either end (a CoP on the
@@ -21,6 +22,12 @@ Forward replay (per 1 ms step of the window):
     open_loop_upright_s  seconds of the window the open-loop playback stays upright
     torque_limit_exceed_share  share of steps with any motor torque outside its ctrlrange
     max_torque_limit_ratio     largest tau / limit (the limit on tau's side); > 1 exceeds
+
+MuJoCo's soft contacts (per sample of the window, the reference lowered by the offset):
+    root_residual_rms_bw, _max_bw   root force of mj_inverse with contacts on, over body
+                       weight (global_rot: N m over body weight, i.e. in m), per DOF
+    contact_agreement  share of (sample, point) pairs where MuJoCo's contact at the
+                       reference equals the prediction's loaded set
 """
 
 from __future__ import annotations
@@ -59,6 +66,19 @@ def inverse_metrics(inv: InverseReplay, motion: Motion, sl: slice) -> dict:
     }
 
 
+def _ratio(a: float, b: float) -> float | None:
+    return _f(a / b) if b > 0 else None
+
+
+def contact_metrics(root: np.ndarray, agreement: np.ndarray, motion: Motion, sl: slice) -> dict:
+    """Soft-contact metrics of the module docstring; root (N, 3), agreement (N, 6) bool."""
+    bw = motion.skeleton.total_mass * motion.skeleton.gravity
+    r = root[sl] / bw
+    return {"root_residual_rms_bw": dict(zip(_ROOT_KEYS, np.sqrt(np.mean(r**2, axis=0)).tolist(), strict=True)),
+            "root_residual_max_bw": dict(zip(_ROOT_KEYS, np.abs(r).max(axis=0).tolist(), strict=True)),
+            "contact_agreement": float(np.mean(agreement[sl]))}
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
 
@@ -68,6 +88,8 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
     """Metrics of the module docstring for the steps with t0 <= time <= t1 (s)."""
     bw = motion.skeleton.total_mass * motion.skeleton.gravity
     w = (fw.time >= t0 - 1e-9) & (fw.time <= t1 + 1e-9)
+    if fw.fall_time is not None:  # a fallen body's forces say nothing about the prediction
+        w &= fw.time < fw.fall_time
     upright = fw.end_time >= t1 - 1e-9 and (fw.fall_time is None or fw.fall_time > t1)
     out: dict = {"upright": bool(upright), "steps": int(w.sum())}
     if open_loop is not None:
@@ -83,6 +105,11 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
                                                   strict=True))
     total = _rms(fw.tau[w])
     out["feedback_share"] = _f(_rms(fw.feedback[w]) / total) if total > 0 else 0.0
+    fb, tau_w = fw.feedback[w], fw.tau[w]
+    out["feedback_share_per_joint"] = {
+        n: {"rms": _ratio(_rms(fb[:, j]), _rms(tau_w[:, j])),
+            "peak": _ratio(np.abs(fb[:, j]).max(), np.abs(tau_w[:, j]).max())}
+        for j, n in enumerate(_ACT_NAMES)}
     cop, span = fw.cop[w], fw.span[w]
     lo, hi = np.minimum(span[..., 0], span[..., 1]), np.maximum(span[..., 0], span[..., 1])
     loaded = np.isfinite(cop)

@@ -1,38 +1,24 @@
-"""Forward replay: the MuJoCo twin with contacts, driven by the predicted torques.
+"""Forward replay: the MuJoCo twin with contacts, driven by the predicted torques plus a
+time-varying LQR (``deliversim.validate.lqr``) that balances the unactuated root.
 
-Control (the 11 motors only; the global DOFs are never actuated):
+Control (the 11 motors only; the global DOFs are never actuated), at every 1 ms step k:
 
-    tau = tau_pred(t) + Kp (q_ref(t) - q) + Kd (qd_ref(t) - qd)
+    tau = tau_pred(t) + s K(t) (x_ref(t) - x),   x = [q, qd] (28,)
 
-realised as each motor's affine bias (``biasprm = [0, -Kp, -Kd]``, ``ctrl = tau_pred +
-Kp q_ref + Kd qd_ref``), so MuJoCo treats the servo implicitly. The control limits are
-switched off so the clamp cannot silently change the replay; torques beyond the model's
-ctrlrange are reported instead.
+with K from the LQR grid interval holding t and s the feedback scale (1: the replay,
+0: open loop). The control limits are switched off so a clamp cannot silently change the
+replay; torques beyond the model's ctrlrange are reported instead.
 
-Gains are fixed, never tuned: a critically damped servo of natural frequency
-FEEDBACK_FREQUENCY_HZ on the inertia each joint moves, ``Kp = I w^2, Kd = 2 zeta I w``.
-I is the moment of inertia, about the joint axis at the first sample, of the side of the
-joint away from the ground: the proximal side (the whole rest of the body) when the
-joint's subtree holds a contact point loaded at the first sample (ankles, knees, hips in
-stance), else the distal side (arm, unloaded toes, a swing leg).
+Integrator: MuJoCo's ``discrete`` at the MJCF's 1 ms; the gains are computed with the
+same model, so the linearisation is that of the simulated step.
 
-Integrator: MuJoCo's ``discrete`` (not the MJCF's ``implicitfast``), at the MJCF's 1 ms.
-A stance ankle servo is stiff against the light foot; implicitfast applies its implicit
-damping outside the contact solve, and the stance feet then chatter (at 1 ms the vertical
-GRF error of a standing arm raise is 25 % of body weight, and only 0.01 % at 0.25 ms).
-``discrete`` solves contacts and the implicit servo together (in the metric M + hD + h^2K)
-and gives the same metrics at 1 ms as at 0.25 ms (a test checks it).
+References: x_ref is the prediction lowered by the contact offset (see lqr): q_ref, qd_ref
+are cubic Hermite interpolants of the samples (q with qd, qd with qdd); tau_pred and the
+predicted GRF are linear; box_mass is held from the last sample.
 
-References: q_ref, qd_ref are cubic Hermite interpolants of the samples (q with qd, qd
-with qdd); tau_pred and the predicted GRF are linear; box_mass is held from the last
-sample.
-
-Start: MuJoCo's soft contacts let the foot spheres sink under load, and the servo sags a
-little. The twin is first held at the first sample (reference frozen, qd = 0, torques
-tau_pred(t0)) for SETTLE_S; the replay then starts from that settled state with the
-predicted qd (the offset from q0 is reported; for the standing arm raise it is below a
-millimetre and 0.1 deg). A motion that starts with a nonzero acceleration still
-shows a GRF transient of a few tens of ms while the soft contacts take up the load.
+Start: the twin is first held at the first reference sample (frozen, qd = 0, torques
+tau_pred(t0), the first gain) for SETTLE_S; the replay then starts from that settled state
+with the predicted qd (the offset from the lowered q0 is reported).
 
 Fallen: pelvis or head height more than FALL_HEIGHT_M from the prediction, or trunk pitch
 (global_rot + spine) more than FALL_PITCH_RAD from it. Only the foot spheres collide
@@ -54,11 +40,10 @@ from scipy.interpolate import CubicHermiteSpline
 from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.model.skeleton import ACTUATED_DOFS, SIDES
 from deliversim.motion.motion import Motion
-from deliversim.validate.twin import TwinIds, inertia_about_axis, load_twin, set_box_mass, subtree
+from deliversim.validate.lqr import LqrGains, lqr_gains
+from deliversim.validate.twin import TwinIds, load_twin, set_box_mass
 
-FEEDBACK_FREQUENCY_HZ = 1.0  # Hz, natural frequency of the joint servo (a slow postural loop)
-FEEDBACK_DAMPING_RATIO = 1.0  # -, critically damped
-LOADED_FRACTION = 0.01  # of body weight: a contact point or foot carrying more is loaded
+LOADED_FRACTION = 0.01  # of body weight: a foot carrying more is loaded (CoP defined)
 SETTLE_S = 0.2  # s, standing still at the first sample to find the contact sink
 FALL_HEIGHT_M = 0.15  # m, pelvis or head height band around the prediction
 FALL_PITCH_RAD = 0.5  # rad, trunk pitch band around the prediction (about 29 deg)
@@ -66,36 +51,21 @@ INTEGRATOR = mujoco.mjtIntegrator.mjINT_DISCRETE
 
 
 @dataclass(frozen=True)
-class Gains:
-    """Joint servo of the 11 actuated DOFs (ACTUATED_DOFS order), each (11,).
-
-    kp (N m/rad), kd (N m s/rad), inertia (kg m^2) the rule used, grounded (bool): whether
-    the proximal side was used.
-    """
-
-    kp: np.ndarray
-    kd: np.ndarray
-    inertia: np.ndarray
-    grounded: np.ndarray
-
-    def scaled(self, s: float) -> Gains:
-        return Gains(self.kp * s, self.kd * s, self.inertia, self.grounded)
-
-
-@dataclass(frozen=True)
 class ForwardReplay:
     """One simulation of S = n_valid recorded 1 ms steps (arrays are cut to n_valid).
 
     time (S,): motion clock (s). q, qd (S, 14): MuJoCo state; q_ref, qd_ref (S, 14) the
-    interpolated prediction. tau_pred, tau (S, 11): predicted and applied motor torques
-    (N m); tau - tau_pred is the feedback. grf, grf_pred (S, 2, 2): force of the floor on
-    each foot [r, l] x [y, z] (N), MuJoCo's and the prediction's. cop (S, 2): MuJoCo's
-    centre of pressure y per foot (m, NaN when unloaded); span (S, 2, 2): heel and toe y
-    per foot (m). height, height_ref (S, 2): pelvis and head z (m); pitch, pitch_ref (S,)
-    trunk pitch (rad). fall_time: motion-clock time of the first fallen step, or None.
-    tau_lower, tau_upper (11,): the model's ctrlrange (N m). start_offset (14,): settled
-    start minus predicted q0 (m, rad). diverged: MuJoCo reported an unstable step;
-    warnings: MuJoCo's warning messages (captured, not printed or logged).
+    interpolated prediction (lowered by the contact offset). tau_pred, tau (S, 11):
+    predicted and applied motor torques (N m); tau - tau_pred is the feedback. grf,
+    grf_pred (S, 2, 2): force of the floor on each foot [r, l] x [y, z] (N), MuJoCo's and
+    the prediction's. cop (S, 2): MuJoCo's centre of pressure y per foot (m, NaN when
+    unloaded); span (S, 2, 2): heel and toe y per foot (m). height, height_ref (S, 2):
+    pelvis and head z (m); pitch, pitch_ref (S,) trunk pitch (rad). fall_time: motion-clock
+    time of the first fallen step, or None. tau_lower, tau_upper (11,): the model's
+    ctrlrange (N m). gains: the LQR; feedback_scale: s of the module docstring.
+    start_offset (14,): settled start minus the lowered q0 (m, rad). diverged: MuJoCo
+    reported an unstable step; warnings: MuJoCo's warning messages (captured).
+    wall_s: the stepping loop (s), gains excluded (gains.wall_s).
     """
 
     time: np.ndarray
@@ -115,8 +85,8 @@ class ForwardReplay:
     pitch_ref: np.ndarray
     tau_lower: np.ndarray
     tau_upper: np.ndarray
-    gains: Gains
-    feedback_on: bool
+    gains: LqrGains
+    feedback_scale: float
     fall_time: float | None
     end_time: float
     diverged: bool
@@ -128,6 +98,10 @@ class ForwardReplay:
     def feedback(self) -> np.ndarray:
         """(S, 11) feedback torque (N m)."""
         return self.tau - self.tau_pred
+
+    @property
+    def feedback_on(self) -> bool:
+        return self.feedback_scale > 0
 
     @property
     def upright(self) -> bool:
@@ -143,30 +117,17 @@ class ForwardReplay:
                 "cop": {"r": self.cop[:, 0], "l": self.cop[:, 1]}}
 
 
-def feedback_gains(m: mujoco.MjModel, ids: TwinIds, motion: Motion) -> Gains:
-    """The fixed servo gains of the module docstring, at the motion's first sample."""
-    body_weight = motion.skeleton.total_mass * motion.skeleton.gravity
-    d = mujoco.MjData(m)
-    set_box_mass(m, ids, motion.box_mass[0])
-    d.qpos[:] = motion.q[0]
-    mujoco.mj_kinematics(m, d)
-    loaded = {int(ids.contact_body[k]) for k in range(len(CONTACT_KEYS))
-              if motion.f_contact[0, 2 * k + 1] > LOADED_FRACTION * body_weight}
-    w = 2.0 * np.pi * FEEDBACK_FREQUENCY_HZ
-    inertia, grounded = [], []
-    for a in range(m.nu):
-        jnt = m.actuator_trnid[a, 0]
-        distal = subtree(m, m.jnt_bodyid[jnt])
-        on_ground = bool(loaded & set(distal))
-        side = [b for b in range(1, m.nbody) if b not in distal] if on_ground else distal
-        inertia.append(inertia_about_axis(m, d, side, d.xanchor[jnt]))
-        grounded.append(on_ground)
-    inertia = np.array(inertia)
-    return Gains(inertia * w**2, 2.0 * FEEDBACK_DAMPING_RATIO * inertia * w, inertia, np.array(grounded))
+def twin_for_replay(motion: Motion, timestep: float | None = None) -> tuple[mujoco.MjModel, TwinIds]:
+    """The twin with the replay's integrator (and timestep, s, if given)."""
+    m, ids = load_twin(motion.skeleton)
+    m.opt.integrator = INTEGRATOR
+    if timestep is not None:
+        m.opt.timestep = timestep
+    return m, ids
 
 
-def _references(motion: Motion, s: np.ndarray) -> dict[str, np.ndarray]:
-    """The prediction at the simulation times s (S,), see the module docstring."""
+def _references(motion: Motion, s: np.ndarray, offset: float = 0.0) -> dict[str, np.ndarray]:
+    """The prediction at the simulation times s (S,), lowered by offset (m); module docstring."""
     t = motion.time
 
     def lin(x):
@@ -175,6 +136,7 @@ def _references(motion: Motion, s: np.ndarray) -> dict[str, np.ndarray]:
     pts = motion.points()
     grf = motion.grf()
     q = CubicHermiteSpline(t, motion.q, motion.qd)(s)
+    q[:, 1] -= offset
     return {
         "q": q,
         "qd": CubicHermiteSpline(t, motion.qd, motion.qdd)(s),
@@ -204,42 +166,46 @@ def captured_mujoco_warnings() -> Iterator[list[str]]:
         mujoco.set_mju_user_warning(previous)
 
 
-def forward_replay(motion: Motion, feedback: bool = True, gains: Gains | None = None,
-                   stop_when_fallen: bool = False, timestep: float | None = None) -> ForwardReplay:
+def forward_replay(motion: Motion, feedback: float = 1.0, gains: LqrGains | None = None,
+                   stop_when_fallen: bool = False, timestep: float | None = None,
+                   twin: tuple[mujoco.MjModel, TwinIds] | None = None) -> ForwardReplay:
     """Simulate the prediction with contacts (see the module docstring).
 
-    feedback=False plays the predicted torques open loop (the gains still hold the settle).
-    stop_when_fallen ends the run at the first fallen step. timestep overrides the
-    MJCF's (s), for convergence checks.
+    feedback: the scale s of the LQR feedback (0 plays the predicted torques open loop; the
+    settle still uses the gain). gains: computed once by ``lqr_gains`` (None: here).
+    stop_when_fallen ends the run at the first fallen step (checked every 10 ms).
+    timestep overrides the MJCF's (s), for convergence checks. twin: a model from
+    ``twin_for_replay`` to reuse (its box mass and actuator settings are changed).
     """
     with captured_mujoco_warnings() as messages:
-        fw = _forward_replay(motion, feedback, gains, stop_when_fallen, timestep)
+        m, ids = twin_for_replay(motion, timestep) if twin is None else twin
+        gains = lqr_gains(m, ids, motion) if gains is None else gains
+        fw = _forward_replay(m, ids, motion, float(feedback), gains, stop_when_fallen)
     return dataclasses.replace(fw, warnings=tuple(messages))
 
 
-def _forward_replay(motion, feedback, gains, stop_when_fallen, timestep) -> ForwardReplay:
-    m, ids = load_twin(motion.skeleton)
-    m.opt.integrator = INTEGRATOR
-    if timestep is not None:
-        m.opt.timestep = timestep
-    gains = feedback_gains(m, ids, motion) if gains is None else gains
+def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) -> ForwardReplay:
     body_weight = motion.skeleton.total_mass * motion.skeleton.gravity
     tau_lower, tau_upper = m.actuator_ctrlrange[:, 0].copy(), m.actuator_ctrlrange[:, 1].copy()
     dt = m.opt.timestep
+    nv = m.nv
     steps = int(round(motion.duration / dt)) + 1
     s = np.minimum(motion.time[0] + dt * np.arange(steps), motion.time[-1])
-    ref = _references(motion, s)
-    act = list(ACTUATED_DOFS)
+    ref = _references(motion, s, gains.offset_m)
+    x_ref = np.hstack([ref["q"], ref["qd"]])
+    g_idx = gains.at(s)
+    K = gains.K * scale
+    # tau = c[k] - K[g] x with c = tau_pred + K[g] x_ref (precomputed); each motor's own
+    # joint gains go into its affine bias (integrated implicitly), the rest into ctrl.
+    c = ref["tau"] + np.einsum("kij,kj->ki", K[g_idx], x_ref)
+    K_off, bias = _split(K, ids.actuator_dof, nv)
 
     m.actuator_ctrllimited[:] = 0
     m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
     d = mujoco.MjData(m)
-    _settle(m, ids, d, motion, gains, ref["tau"][0])
-    start_offset = d.qpos - motion.q[0]
+    _settle(m, ids, d, motion, gains, x_ref[0], ref["tau"][0])
+    start_offset = d.qpos - x_ref[0, :nv]
     d.qvel[:] = motion.qd[0]
-    used = gains if feedback else gains.scaled(0.0)
-    m.actuator_biasprm[:, :3] = np.stack([np.zeros(m.nu), -used.kp, -used.kd], axis=1)
-    ctrl = ref["tau"] + used.kp * ref["q"][:, act] + used.kd * ref["qd"][:, act]
 
     feet = _foot_bodies(m, ids)
     cf_bodies = [b for f in feet for b in f]
@@ -249,61 +215,88 @@ def _forward_replay(motion, feedback, gains, stop_when_fallen, timestep) -> Forw
     # Cached views into d (re-reading d.<field> costs more than the copy itself).
     qpos, qvel, d_ctrl, act_force = d.qpos, d.qvel, d.ctrl, d.actuator_force
     site_xpos, cfrc_ext, subtree_com = d.site_xpos, d.cfrc_ext, d.subtree_com
-    q_rec, qd_rec = np.empty((steps, m.nv)), np.empty((steps, m.nv))
+    x_rec = np.empty((steps, 2 * nv))
     tau_rec, site_rec = np.empty((steps, m.nu)), np.empty((steps, m.nsite, 3))
     cf_rec, c_rec = np.empty((steps, m.nbody, 6)), np.empty((steps, 3))
     h_ref, p_ref = ref["height"], ref["pitch"]
-    pelvis, head = ids.pelvis_site, ids.head_site
-    fall_time, n, diverged = None, steps, False
+    check = max(1, int(round(0.01 / dt)))
+    n, diverged = steps, False
+    step, rne, dot = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot
+    biasprm, g_now = m.actuator_biasprm, -1
     t_wall = _time.perf_counter()
     for k in range(steps):
-        q_rec[k] = qpos
-        qd_rec[k] = qvel
+        x = x_rec[k]
+        x[:nv] = qpos
+        x[nv:] = qvel
         if k in box_changes:
             set_box_mass(m, ids, ref["box"][k])
-        d_ctrl[:] = ctrl[k]
-        mujoco.mj_step(m, d)  # what is read below belongs to step k's state
+        g = g_idx[k]
+        if g != g_now:
+            biasprm[:, :3] = bias[g]
+            g_now = g
+        d_ctrl[:] = c[k] - dot(K_off[g], x)
+        step(m, d)  # what is read below belongs to step k's state
         if d.time < (k + 0.5) * dt:  # MuJoCo reset an unstable state (time back to 0)
             n, diverged = k, True
-            fall_time = float(s[k]) if fall_time is None else fall_time
             break
-        mujoco.mj_rnePostConstraint(m, d)
+        rne(m, d)
         tau_rec[k] = act_force
         site_rec[k] = site_xpos
         cf_rec[k] = cfrc_ext
         c_rec[k] = subtree_com[root]
-        if fall_time is None and (
-            abs(site_xpos[pelvis, 2] - h_ref[k, 0]) > FALL_HEIGHT_M
-            or abs(site_xpos[head, 2] - h_ref[k, 1]) > FALL_HEIGHT_M
-            or abs(q_rec[k, 2] + q_rec[k, 3] - p_ref[k]) > FALL_PITCH_RAD
-        ):
-            fall_time = float(s[k])
-            if stop_when_fallen:
-                n = k + 1
-                break
+        if stop_when_fallen and k % check == 0 and _fallen(site_rec[k:k + 1], x_rec[k:k + 1], h_ref[k:k + 1],
+                                                            p_ref[k:k + 1], ids).any():
+            n = k + 1
+            break
     wall = _time.perf_counter() - t_wall
+    fallen = _fallen(site_rec[:n], x_rec[:n], h_ref[:n], p_ref[:n], ids)
+    fall_time = float(s[np.argmax(fallen)]) if fallen.any() else (float(s[n]) if diverged else None)
     grf, cop = _foot_loads(cf_rec[:n, cf_bodies], c_rec[:n], [len(f) for f in feet], LOADED_FRACTION * body_weight)
     site_rec = site_rec[:n, sites]
-    q = q_rec[:n]
+    q = x_rec[:n, :nv]
     return ForwardReplay(
-        time=s[:n], q=q, qd=qd_rec[:n], q_ref=ref["q"][:n], qd_ref=ref["qd"][:n], tau_pred=ref["tau"][:n],
+        time=s[:n], q=q, qd=x_rec[:n, nv:], q_ref=ref["q"][:n], qd_ref=ref["qd"][:n], tau_pred=ref["tau"][:n],
         tau=tau_rec[:n], grf=grf, grf_pred=ref["grf"][:n], cop=cop,
         span=np.stack([site_rec[:, 2:4, 1], site_rec[:, 4:6, 1]], axis=2),
         height=site_rec[:, :2, 2], height_ref=h_ref[:n], pitch=q[:, 2] + q[:, 3], pitch_ref=p_ref[:n],
-        tau_lower=tau_lower, tau_upper=tau_upper, gains=gains, feedback_on=feedback, fall_time=fall_time,
+        tau_lower=tau_lower, tau_upper=tau_upper, gains=gains, feedback_scale=scale, fall_time=fall_time,
         end_time=float(s[n - 1]) if n else float(s[0]), diverged=diverged, start_offset=start_offset,
         wall_s=wall,
     )
 
 
-def _settle(m, ids, d, motion: Motion, gains: Gains, tau0: np.ndarray) -> None:
-    """Hold the twin at the first sample for SETTLE_S (qd = 0, servo on); d keeps the result."""
+def _fallen(site: np.ndarray, x: np.ndarray, h_ref: np.ndarray, p_ref: np.ndarray, ids: TwinIds) -> np.ndarray:
+    """(S,) bool: the fall test of the module docstring for site positions (S, nsite, 3), x (S, 28)."""
+    return ((np.abs(site[:, ids.pelvis_site, 2] - h_ref[:, 0]) > FALL_HEIGHT_M)
+            | (np.abs(site[:, ids.head_site, 2] - h_ref[:, 1]) > FALL_HEIGHT_M)
+            | (np.abs(x[:, 2] + x[:, 3] - p_ref) > FALL_PITCH_RAD))
+
+
+def _split(K: np.ndarray, dof: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray]:
+    """K (G, nu, 2nv) -> K without each motor's own-joint gains, and those as biasprm (G, nu, 3)."""
+    a = np.arange(K.shape[1])
+    kp, kd = K[:, a, dof].copy(), K[:, a, nv + dof].copy()
+    K_off = K.copy()
+    K_off[:, a, dof] = 0.0
+    K_off[:, a, nv + dof] = 0.0
+    return K_off, np.stack([np.zeros_like(kp), -kp, -kd], axis=2)
+
+
+def _settle(m, ids, d, motion: Motion, gains: LqrGains, x0: np.ndarray, tau0: np.ndarray) -> None:
+    """Hold the twin at x0 (28,) with qd = 0 for SETTLE_S (first gain on); d keeps the result."""
     set_box_mass(m, ids, motion.box_mass[0])
-    d.qpos[:] = motion.q[0]
-    q0 = motion.q[0, list(ACTUATED_DOFS)]
-    m.actuator_biasprm[:, :3] = np.stack([np.zeros(m.nu), -gains.kp, -gains.kd], axis=1)
-    d.ctrl[:] = tau0 + gains.kp * q0
-    mujoco.mj_step(m, d, int(round(SETTLE_S / m.opt.timestep)))
+    nv = m.nv
+    target = x0.copy()
+    target[nv:] = 0.0
+    d.qpos[:] = target[:nv]
+    K_off, bias = _split(gains.K[:1], ids.actuator_dof, nv)
+    m.actuator_biasprm[:, :3] = bias[0]
+    c0 = tau0 + gains.K[0] @ target
+    x = np.empty(2 * nv)
+    for _ in range(int(round(SETTLE_S / m.opt.timestep))):
+        x[:nv], x[nv:] = d.qpos, d.qvel
+        d.ctrl[:] = c0 - K_off[0] @ x
+        mujoco.mj_step(m, d)
     d.time = 0.0
 
 

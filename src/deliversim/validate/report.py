@@ -3,12 +3,17 @@
 validation.json (all numbers SI; see deliversim.validate.metrics for each metric):
 
     motion     samples, duration_s, phases, body_mass_kg, body_weight_N, box_mass_kg
-    settings   integrator, timestep, servo rule and gains, settle, fall band, CoP margin
-    overall    {"inverse": {...}, "forward": {...}} over the whole motion
-    phases     {name: {"t_start", "t_end", "inverse": {...}, "forward": {...}}}
-    checks     [{"name", "value", "limit", "passed"}]: the acceptance limits
+    settings   integrator, timestep, LQR (grid, cost), contact offset, settle, fall band, CoP margin
+    overall    {"inverse": {...}, "contact": {...}, "forward": {...}} over the whole motion
+    phases     {name: {"t_start", "t_end", "inverse", "contact", "forward"}}; forward holds
+               "min_feedback_scale": the smallest tested scale of the LQR feedback (0..1,
+               bisection over the whole motion, FEEDBACK_BISECTIONS halvings) that stays
+               upright to the window's end (None: not even 1)
+    checks     [{"name", "value", "limit", "passed"}]: the acceptance limits, per phase
+               (upright, vertical GRF RMSE per foot, feedback share) and overall (inverse)
     passed     all checks passed
-    timing     wall seconds of each replay; forward replay speed as a multiple of real time
+    timing     wall seconds of the gains, each replay, the bisection; replay speed (gains +
+               simulation) as a multiple of real time
 
 Files are written whole or not at all: everything is computed first, then each file goes
 to a temporary name in its folder and is renamed over the old one.
@@ -25,25 +30,29 @@ from pathlib import Path
 
 import numpy as np
 
-from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, SIDES, load_skeleton
+from deliversim.model.skeleton import ACTUATED_DOFS, SIDES, load_skeleton
 from deliversim.motion.io import read_trajectory_csv
 from deliversim.motion.motion import Motion
+from deliversim.validate import lqr
 from deliversim.validate import replay_forward as rf
-from deliversim.validate.metrics import COP_MARGIN_M, forward_metrics, inverse_metrics
-from deliversim.validate.replay_forward import ForwardReplay, forward_replay
+from deliversim.validate.metrics import COP_MARGIN_M, contact_metrics, forward_metrics, inverse_metrics
+from deliversim.validate.replay_forward import ForwardReplay, forward_replay, twin_for_replay
 from deliversim.validate.replay_inverse import inverse_replay
 
 SCHEMA = "deliversim.validation/1"
 TRAJECTORY = "trajectory.csv"
 VALIDATION = "validation.json"
 FIGURE = "figures/validation_grf.png"
-LIMITS = {  # the acceptance limits of the validator (the issue's numbers)
+LIMITS = {  # the acceptance limits of the validator (the issue's numbers), on the whole motion
     "inverse.tau_rel_err": 1e-6,
     "inverse.root_residual": 1e-6,
+}
+PHASE_LIMITS = {  # and in every phase
     "forward.grf_rmse_bw.r.z": 0.10,
     "forward.grf_rmse_bw.l.z": 0.10,
     "forward.feedback_share": 0.20,
 }
+FEEDBACK_BISECTIONS = 6  # halvings of the feedback scale interval (resolution 1/64)
 
 
 class ValidationInputError(ValueError):
@@ -78,36 +87,52 @@ def _get(d: dict, dotted: str):
     return d
 
 
-def _checks(overall: dict) -> list[dict]:
-    out = [{"name": "forward.upright", "value": overall["forward"]["upright"], "limit": True,
-            "passed": bool(overall["forward"]["upright"])}]
-    for name, limit in LIMITS.items():
-        try:
-            value = _get(overall, name)
-        except KeyError:
-            value = None
-        out.append({"name": name, "value": value, "limit": limit,
-                    "passed": value is not None and bool(value <= limit)})
+def _check(name: str, value, limit) -> dict:
+    if limit is True:
+        return {"name": name, "value": value, "limit": True, "passed": bool(value)}
+    return {"name": name, "value": value, "limit": limit, "passed": value is not None and bool(value <= limit)}
+
+
+def _value(d: dict, dotted: str):
+    try:
+        return _get(d, dotted)
+    except (KeyError, TypeError):
+        return None
+
+
+def _checks(overall: dict, phases: dict) -> list[dict]:
+    out = [_check("forward.upright", overall["forward"]["upright"], True)]
+    out += [_check(name, _value(overall, name), limit) for name, limit in LIMITS.items()]
+    for p, w in phases.items():
+        out.append(_check(f"{p}.forward.upright", w["forward"]["upright"], True))
+        out += [_check(f"{p}.{name}", _value(w, name), limit) for name, limit in PHASE_LIMITS.items()]
     return out
 
 
+def failed_checks(report: dict) -> list[str]:
+    """Names of the checks of a validation report that failed."""
+    return [c["name"] for c in report["checks"] if not c["passed"]]
+
+
 def _settings(fw: ForwardReplay, dt: float) -> dict:
-    names = [DOF_NAMES[i] for i in ACTUATED_DOFS]
     g = fw.gains
     return {
         "integrator": "discrete",
         "timestep_s": dt,
         "feedback": {
-            "rule": "Kp = I w^2, Kd = 2 zeta I w; I = inertia of the joint's off-ground side at the first sample",
-            "frequency_hz": rf.FEEDBACK_FREQUENCY_HZ,
-            "damping_ratio": rf.FEEDBACK_DAMPING_RATIO,
-            "kp_Nm_per_rad": dict(zip(names, g.kp.tolist(), strict=True)),
-            "kd_Nms_per_rad": dict(zip(names, g.kd.tolist(), strict=True)),
-            "inertia_kgm2": dict(zip(names, g.inertia.tolist(), strict=True)),
-            "grounded": dict(zip(names, g.grounded.tolist(), strict=True)),
+            "rule": "time-varying LQR (mjd_transitionFD at each sample, finite-horizon Riccati); "
+                    "see deliversim.validate.lqr",
+            "grid_s": lqr.LQR_STEP_S,
+            "R": "diag(1 / tau_max^2), tau_max from the ctrlrange",
+            "Q_tolerances": {"com_vs_support_m": lqr.COM_SUPPORT_M, "com_rate_mps": lqr.COM_RATE_MPS,
+                             "trunk_pitch_rad": lqr.PITCH_RAD, "coordinates_rad_or_m": lqr.JOINT_RAD,
+                             "velocities": lqr.RATE_RADPS},
+            "fd_eps": lqr.FD_EPS,
+            "gain_max_abs": float(np.abs(g.K).max()),
         },
+        "contact_offset_m": g.offset_m,
         "settle_s": rf.SETTLE_S,
-        "start_offset": {  # settled start minus the predicted q0: contact sink and servo sag
+        "start_offset": {  # settled start minus the lowered q0
             "global_y_m": float(fw.start_offset[0]),
             "global_z_m": float(fw.start_offset[1]),
             "global_rot_deg": float(np.degrees(fw.start_offset[2])),
@@ -121,27 +146,56 @@ def _settings(fw: ForwardReplay, dt: float) -> dict:
     }
 
 
+def _feedback_scaling(motion: Motion, gains, twin, fw: ForwardReplay, ol: ForwardReplay | None,
+                      ends: list[float]) -> tuple[list[float | None], float]:
+    """Smallest tested feedback scale upright to each time in ends (s); and the wall time (s)."""
+    t = time.perf_counter()
+
+    def reach(r: ForwardReplay) -> float:
+        return r.fall_time if r.fall_time is not None else float(motion.time[-1]) + 1.0
+
+    tried = {1.0: reach(fw)}
+    if ol is not None:
+        tried[0.0] = reach(ol)
+    lo, hi = 0.0, 1.0
+    if tried[1.0] > motion.time[-1]:
+        for _ in range(FEEDBACK_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            tried[mid] = reach(forward_replay(motion, feedback=mid, gains=gains, stop_when_fallen=True, twin=twin))
+            lo, hi = (lo, mid) if tried[mid] > motion.time[-1] else (mid, hi)
+    out = [min((s for s, r in tried.items() if r > e + 1e-9), default=None) for e in ends]
+    return out, time.perf_counter() - t
+
+
 def run_validation(motion: Motion, open_loop: bool = True) -> tuple[dict, ForwardReplay, ForwardReplay | None]:
     """Both replays and the report dict (nothing written); also the replays, for figures."""
     check_motion(motion)
     t = time.perf_counter()
     inv = inverse_replay(motion)
     t_inv = time.perf_counter() - t
-    fw = forward_replay(motion)
-    ol = forward_replay(motion, feedback=False, gains=fw.gains, stop_when_fallen=True) if open_loop else None
+    twin = twin_for_replay(motion)
+    gains = lqr.lqr_gains(*twin, motion)
+    root = lqr.root_residual(*twin, motion, gains.offset_m)
+    fw = forward_replay(motion, gains=gains, twin=twin)
+    ol = forward_replay(motion, feedback=0.0, gains=gains, stop_when_fallen=True, twin=twin) if open_loop else None
     skel = motion.skeleton
     dt = float(fw.time[1] - fw.time[0]) if len(fw.time) > 1 else 0.0
     t0, t1 = float(motion.time[0]), float(motion.time[-1])
+    windows = _phase_windows(motion)
+    scales, t_scale = _feedback_scaling(motion, gains, twin, fw, ol, [t1] + [b for _, _, b in windows.values()])
     overall = {"inverse": inverse_metrics(inv, motion, slice(None)),
+               "contact": contact_metrics(root, gains.contact_agreement, motion, slice(None)),
                "forward": forward_metrics(fw, ol, motion, t0, t1)}
     overall["forward"].update({"fall_time_s": fw.fall_time, "diverged": fw.diverged,
                                "open_loop_fall_time_s": None if ol is None else ol.fall_time,
+                               "min_feedback_scale": scales[0],
                                "mujoco_warnings": list(fw.warnings)})
     phases = {}
-    for name, (sl, a, b) in _phase_windows(motion).items():
+    for (name, (sl, a, b)), scale in zip(windows.items(), scales[1:], strict=True):
         phases[name] = {"t_start": a, "t_end": b, "inverse": inverse_metrics(inv, motion, sl),
-                        "forward": forward_metrics(fw, ol, motion, a, b)}
-    checks = _checks(overall)
+                        "contact": contact_metrics(root, gains.contact_agreement, motion, sl),
+                        "forward": {**forward_metrics(fw, ol, motion, a, b), "min_feedback_scale": scale}}
+    checks = _checks(overall, phases)
     report = {
         "schema": SCHEMA,
         "motion": {
@@ -155,8 +209,10 @@ def run_validation(motion: Motion, open_loop: bool = True) -> tuple[dict, Forwar
         "checks": checks,
         "passed": all(c["passed"] for c in checks),
         "timing": {
-            "inverse_s": t_inv, "forward_s": fw.wall_s, "open_loop_s": None if ol is None else ol.wall_s,
-            "forward_realtime_factor": (fw.end_time - t0) / fw.wall_s if fw.wall_s > 0 else None,
+            "inverse_s": t_inv, "gains_s": gains.wall_s, "gains_linearise_s": gains.linearise_s,
+            "gains_riccati_s": gains.riccati_s, "forward_s": fw.wall_s,
+            "open_loop_s": None if ol is None else ol.wall_s, "feedback_scaling_s": t_scale,
+            "forward_realtime_factor": (fw.end_time - t0) / (fw.wall_s + gains.wall_s),
         },
     }
     return report, fw, ol
@@ -235,7 +291,7 @@ def grf_figure_png(motion: Motion, fw: ForwardReplay, ol: ForwardReplay | None, 
         for i, axis in enumerate(("y", "z")):
             ax = axes[0 if axis == "z" else 1, f]
             ax.plot(motion.time, motion.grf()[side][:, i], color="black", lw=2.2, ls="--", label="prediction")
-            ax.plot(fw.time, fw.grf[:, f, i], color="C0", lw=0.9, label="MuJoCo, torques + servo")
+            ax.plot(fw.time, fw.grf[:, f, i], color="C0", lw=0.9, label="MuJoCo, torques + LQR")
             if ol is not None:
                 ax.plot(ol.time, ol.grf[:, f, i], color="0.6", lw=0.7, label="MuJoCo, open loop")
             for k, (name, t0) in enumerate(bounds):
@@ -279,9 +335,19 @@ def summary_lines(report: dict) -> list[str]:
             f"{s} {a} {100 * grf[s][a]:.2f} %" for s in SIDES for a in ("y", "z")))
         lines.append(f"  tracking {fwd['tracking_rmse_deg']:.3f} deg, feedback share "
                      f"{100 * fwd['feedback_share']:.1f} %, CoP inside {100 * (fwd['cop_inside_share'] or 0):.1f} %")
-    rt = report["timing"]["forward_realtime_factor"]
-    if rt:
-        lines.append(f"  forward replay {rt:.1f} x real time")
-    bad = [c["name"] for c in report["checks"] if not c["passed"]]
+    scale = fwd.get("min_feedback_scale")
+    lines.append(f"  contact offset {1000 * report['settings']['contact_offset_m']:.2f} mm; smallest feedback scale "
+                 f"upright: {'none' if scale is None else f'{scale:.3g}'}")
+    for name, w in report["phases"].items():
+        f = w["forward"]
+        g = f.get("grf_rmse_bw", {})
+        z = ", ".join(f"{s} {100 * g[s]['z']:.1f} %" for s in SIDES) if g else "n/a"
+        share = f.get("feedback_share")
+        lines.append(f"  {name}: {'upright' if f['upright'] else 'FELL'}, GRF z RMSE {z}, feedback "
+                     f"{'n/a' if share is None else f'{100 * share:.1f} %'}")
+    tm = report["timing"]
+    lines.append(f"  forward replay {tm['forward_realtime_factor']:.1f} x real time (gains {tm['gains_s']:.3f} s, "
+                 f"simulation {tm['forward_s']:.3f} s)")
+    bad = failed_checks(report)
     lines.append("checks: all passed" if not bad else "checks FAILED: " + ", ".join(bad))
     return lines

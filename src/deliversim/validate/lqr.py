@@ -1,0 +1,224 @@
+"""Time-varying LQR along a predicted motion, from MuJoCo's own linearisation.
+
+State x = [q, qd] (28,) in DOF order (MuJoCo's qpos, qvel: every joint is a slide or a
+hinge, so qpos differences are its tangent space); control u (11,) the motor torques.
+
+Reference: the prediction lowered by the contact offset (``penetration_offset``): the
+depth by which MuJoCo's soft foot spheres must sink so that its inverse dynamics carries
+the first (static) sample with no root force, as MuJoCo's LQR tutorial does for a humanoid.
+
+Linearisation: ``mujoco.mjd_transitionFD`` (forward differences) at every sample of the
+prediction, at the reference state and the predicted torque: the contact set is the one
+MuJoCo finds at the reference's own state (the lowered prediction), so the contact
+switches happen at the reference's times, not the simulation's. ``linearise`` checks it
+against the prediction's loaded points (above LOADED_FRACTION of body weight) and returns
+the share that agrees. (Switching the touching-but-unloaded spheres out of collision for
+the linearisation, tried first, gave gains that made the simulated toes unstable.)
+
+Grid: the 1 ms step of the simulation is too fine to linearise at (0.55 ms per call), so
+the gains live on a LQR_STEP_S grid: A_h = A^n, B_h = (I + A + .. + A^(n-1)) B with
+n = LQR_STEP_S / timestep (the 1 ms model with the torque held for n steps), A and B from
+the sample nearest each grid time. The feedback itself is applied at every 1 ms step with
+the gain of the grid interval; each motor's gains on its own joint go into its affine bias,
+which MuJoCo's discrete integrator treats implicitly (the toes are light: explicit, their
+velocity gain is unstable at 1 ms).
+
+Cost (Bryson's rule: each term divided by the square of its tolerated size; finite horizon,
+terminal cost = running cost):
+  R = diag(1 / tau_max^2), tau_max the larger magnitude of each motor's ctrlrange;
+  Q = C' W C with rows: centre of mass y relative to the mean of the loaded contact points
+  (COM_SUPPORT_M) and its rate (COM_RATE_MPS), trunk pitch global_rot + spine (PITCH_RAD),
+  plus every coordinate (JOINT_RAD; m for the translations) and every velocity
+  (RATE_RADPS): a weak pull back to the reference posture.
+Record of what was tried and measured: docs/findings/lqr_replay.md.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from deliversim.dynamics.functions import CONTACT_KEYS
+from deliversim.motion.motion import Motion
+from deliversim.validate.twin import TwinIds, set_box_mass
+
+LQR_STEP_S = 0.005  # s, grid of the gains (5 sim steps; 10 ms loses the light toes, see findings)
+FD_EPS = 1e-4  # finite-difference step of mjd_transitionFD (1e-6: solver noise on the light toes)
+LOADED_FRACTION = 0.01  # of body weight: a contact point carrying more is in its contact set
+COM_SUPPORT_M = 0.02  # m, tolerated CoM offset from the support
+COM_RATE_MPS = 0.2  # m/s, tolerated CoM velocity error relative to the support
+PITCH_RAD = 0.05  # rad (about 3 deg), tolerated trunk pitch error
+JOINT_RAD = 0.2  # rad (m for global_y, global_z), tolerated coordinate error
+RATE_RADPS = 2.0  # rad/s (m/s), tolerated velocity error
+OFFSET_BRACKET_M = (-0.02, 0.02)  # m, search interval of the contact offset
+
+
+@dataclass(frozen=True)
+class LqrGains:
+    """Gains on the grid time (G,) (motion clock, s): K (G, 11, 28) maps x_ref - x to torque.
+
+    offset_m: contact offset (m, the reference's global_z is lowered by it).
+    contact_agreement (N, 6) bool: MuJoCo's contact at the reference agrees with the
+    prediction's contact set. linearise_s, riccati_s: wall seconds of each part.
+    """
+
+    time: np.ndarray
+    K: np.ndarray
+    offset_m: float
+    contact_agreement: np.ndarray
+    linearise_s: float
+    riccati_s: float
+
+    @property
+    def wall_s(self) -> float:
+        return self.linearise_s + self.riccati_s
+
+    def at(self, s: np.ndarray) -> np.ndarray:
+        """Grid index (S,) of the interval holding each time s (S,)."""
+        h = self.time[1] - self.time[0] if len(self.time) > 1 else 1.0
+        return np.clip(np.floor((s - self.time[0]) / h + 1e-9).astype(int), 0, len(self.time) - 1)
+
+
+def reference_state(motion: Motion, i: int, offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """(q, qd) (14,) of sample i, lowered by offset (m)."""
+    q = motion.q[i].copy()
+    q[1] -= offset
+    return q, motion.qd[i]
+
+
+def _root_inverse(m, d, ids, motion: Motion, i: int, offset: float) -> np.ndarray:
+    """Root force (3,) MuJoCo's inverse dynamics (contacts on) needs at sample i."""
+    set_box_mass(m, ids, motion.box_mass[i])
+    d.qpos[:], d.qvel[:] = reference_state(motion, i, offset)
+    d.qacc[:] = motion.qdd[i]
+    mujoco.mj_inverse(m, d)
+    return d.qfrc_inverse[:3].copy()
+
+
+def _inverse_mode(m):
+    m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_INVDISCRETE
+
+
+def penetration_offset(m: mujoco.MjModel, ids: TwinIds, motion: Motion) -> float:
+    """Depth (m) to lower the first sample by so MuJoCo's inverse dynamics needs no vertical
+    root force there (bisection on OFFSET_BRACKET_M)."""
+    _inverse_mode(m)
+    d = mujoco.MjData(m)
+    lo, hi = OFFSET_BRACKET_M
+    f_lo = _root_inverse(m, d, ids, motion, 0, lo)[1]
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        f = _root_inverse(m, d, ids, motion, 0, mid)[1]
+        if np.sign(f) == np.sign(f_lo):
+            lo, f_lo = mid, f
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def root_residual(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float) -> np.ndarray:
+    """(N, 3) root force (N, N, N m) MuJoCo's inverse dynamics with contacts needs per sample."""
+    _inverse_mode(m)
+    d = mujoco.MjData(m)
+    return np.array([_root_inverse(m, d, ids, motion, i, offset) for i in range(len(motion.time))])
+
+
+def contact_set(motion: Motion) -> np.ndarray:
+    """(N, 6) bool: the prediction's loaded contact points (CONTACT_KEYS order)."""
+    bw = motion.skeleton.total_mass * motion.skeleton.gravity
+    return motion.f_contact[:, 1::2] > LOADED_FRACTION * bw
+
+
+def _cost(m, d, ids, loaded: np.ndarray, nv: int) -> np.ndarray:
+    """Q (2nv, 2nv) at d's (current) kinematics; see the module docstring."""
+    rows, w = [], []
+    jc = np.zeros((3, nv))
+    mujoco.mj_jacSubtreeCom(m, d, jc, int(m.body_rootid[ids.box]))
+    sup = np.zeros(nv)
+    sites = ids.contact_site[loaded]
+    js = np.zeros((3, nv))
+    for s in sites:
+        mujoco.mj_jacSite(m, d, js, None, int(s))
+        sup += js[1] / len(sites)
+    rel = jc[1] - sup if len(sites) else jc[1]
+    z = np.zeros(nv)
+    pitch = np.zeros(nv)
+    pitch[2] = pitch[3] = 1.0
+    for r, tol in ((np.r_[rel, z], COM_SUPPORT_M), (np.r_[z, rel], COM_RATE_MPS), (np.r_[pitch, z], PITCH_RAD)):
+        rows.append(r)
+        w.append(tol**-2)
+    C = np.array(rows)
+    Q = C.T @ (np.array(w)[:, None] * C)
+    Q += np.diag(np.r_[np.full(nv, JOINT_RAD**-2), np.full(nv, RATE_RADPS**-2)])
+    return Q
+
+
+def _hold(A: np.ndarray, B: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A^n and (I + A + .. + A^(n-1)) B: n steps with the control held."""
+    An, S = np.eye(len(A)), np.zeros_like(B)
+    for _ in range(n):
+        S = S + An @ B
+        An = A @ An
+    return An, S
+
+
+def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float):
+    """Per sample: A_h (N, 28, 28), B_h (N, 28, 11), Q (N, 28, 28), contact agreement (N, 6)."""
+    n_hold = max(1, int(round(LQR_STEP_S / m.opt.timestep)))
+    nv, nu = m.nv, m.nu
+    d = mujoco.MjData(m)
+    loaded = contact_set(motion)
+    N = len(motion.time)
+    As, Bs, Qs = np.empty((N, 2 * nv, 2 * nv)), np.empty((N, 2 * nv, nu)), np.empty((N, 2 * nv, 2 * nv))
+    A, B = np.zeros((2 * nv, 2 * nv)), np.zeros((2 * nv, nu))
+    agree = []
+    for i in range(N):
+        set_box_mass(m, ids, motion.box_mass[i])
+        d.qpos[:], d.qvel[:] = reference_state(motion, i, offset)
+        d.ctrl[:] = motion.tau[i, 3:]
+        mujoco.mj_forward(m, d)
+        touching = np.isin(ids.contact_geom, [d.contact[c].geom for c in range(d.ncon)])
+        agree.append(touching == loaded[i])
+        mujoco.mjd_transitionFD(m, d, FD_EPS, False, A, B, None, None)
+        As[i], Bs[i] = _hold(A, B, n_hold)
+        Qs[i] = _cost(m, d, ids, loaded[i], nv)
+    return As, Bs, Qs, np.array(agree)
+
+
+def riccati(As, Bs, Qs, R, idx: np.ndarray) -> np.ndarray:
+    """Finite-horizon discrete Riccati on the grid: (G, nu, nx) gains, grid g using sample idx[g]."""
+    G = len(idx)
+    K = np.empty((G, Bs.shape[2], Bs.shape[1]))
+    P = Qs[idx[-1]].copy()
+    for g in range(G - 1, -1, -1):
+        A, B = As[idx[g]], Bs[idx[g]]
+        BP = B.T @ P
+        K[g] = np.linalg.solve(R + BP @ B, BP @ A)
+        P = Qs[idx[g]] + A.T @ P @ (A - B @ K[g])
+        P = 0.5 * (P + P.T)
+    return K
+
+
+def lqr_gains(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float | None = None) -> LqrGains:
+    """The time-varying gains of the module docstring (m's integrator and timestep are used)."""
+    t = _time.perf_counter()
+    offset = penetration_offset(m, ids, motion) if offset is None else offset
+    As, Bs, Qs, agree = linearise(m, ids, motion, offset)
+    t_lin = _time.perf_counter() - t
+    t = _time.perf_counter()
+    tau_max = np.maximum(np.abs(m.actuator_ctrlrange[:, 0]), np.abs(m.actuator_ctrlrange[:, 1]))
+    R = np.diag(tau_max**-2.0)
+    grid = motion.time[0] + LQR_STEP_S * np.arange(int(np.ceil(motion.duration / LQR_STEP_S - 1e-9)) + 1)
+    mid = np.minimum(grid + 0.5 * LQR_STEP_S, motion.time[-1])
+    idx = np.clip(np.searchsorted(motion.time, mid), 1, len(motion.time) - 1)
+    idx -= (mid - motion.time[idx - 1]) < (motion.time[idx] - mid)  # the nearest sample
+    K = riccati(As, Bs, Qs, R, idx)
+    return LqrGains(grid, K, float(offset), agree, t_lin, _time.perf_counter() - t)
+
+
+def contact_keys() -> list[str]:
+    """Names of the 6 contact points, CONTACT_KEYS order ('heel_r', ...)."""
+    return [f"{n}_{s}" for s, n in CONTACT_KEYS]
