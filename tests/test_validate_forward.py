@@ -1,4 +1,4 @@
-"""Forward replay: the twin with contacts, driven by the predicted torques plus a light servo."""
+"""Forward replay: the twin with contacts, driven by the predicted torques plus a time-varying LQR."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import pytest
 
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, load_skeleton
 from deliversim.motion.fixtures import arm_raise
+from deliversim.validate import lqr
 from deliversim.validate import replay_forward as rf
 from deliversim.validate.metrics import forward_metrics
 from deliversim.validate.twin import load_twin
@@ -36,7 +37,7 @@ def replay(motion):
 
 @pytest.fixture(scope="module")
 def metrics(replay, motion):
-    ol = rf.forward_replay(motion, feedback=False, gains=replay.gains, stop_when_fallen=True)
+    ol = rf.forward_replay(motion, feedback=0.0, gains=replay.gains, stop_when_fallen=True)
     return forward_metrics(replay, ol, motion, 0.0, motion.duration)
 
 
@@ -66,23 +67,41 @@ def test_no_hand_of_god(replay, skel):
     assert np.mean(total) == pytest.approx((skel.total_mass + 8.0) * skel.gravity, rel=2e-3)
 
 
-def test_open_loop_falls_where_the_servo_holds(replay, metrics):
+def test_open_loop_falls_where_the_lqr_holds(replay, metrics):
     """Standing is an inverted pendulum: the predicted torques alone drift off within a second."""
     assert metrics["upright"]
     assert 0.2 < metrics["open_loop_upright_s"] < 1.0
 
 
-def test_servo_rule(replay):
+def test_lqr_gains_balance_the_linearised_stance(motion, replay):
+    """K (G, 11, 28) on the LQR grid; at the first sample the linearised standing body is
+    unstable on its own and stable with the gain (the root DOFs included in the state)."""
     g = replay.gains
-    names = [DOF_NAMES[i] for i in ACTUATED_DOFS]
-    grounded = {n for n, x in zip(names, g.grounded, strict=True) if x}
-    assert grounded == {"hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l"}  # toes unloaded
-    w = 2 * np.pi * rf.FEEDBACK_FREQUENCY_HZ
-    np.testing.assert_allclose(g.kp, g.inertia * w**2)
-    np.testing.assert_allclose(g.kd, 2 * rf.FEEDBACK_DAMPING_RATIO * g.inertia * w)
-    ankle = names.index("ankle_r")
-    assert 60.0 < g.inertia[ankle] < 120.0  # the whole body above the ankle (about m h^2)
-    assert g.inertia[names.index("mtp_r")] < 1e-2  # the toes alone
+    assert g.K.shape == (len(g.time), 11, 28) and np.isfinite(g.K).all()
+    np.testing.assert_allclose(np.diff(g.time), lqr.LQR_STEP_S, atol=1e-12)
+    m, ids = rf.twin_for_replay(motion)
+    A, B, _, agree = lqr.linearise(m, ids, motion, g.offset_m)
+    assert np.abs(np.linalg.eigvals(A[0])).max() > 1.0
+    assert np.abs(np.linalg.eigvals(A[0] - B[0] @ g.K[0])).max() < 1.0
+    assert np.abs(g.K[0][:, :3]).max() > 0  # the root state feeds the motors
+    assert agree.shape == (len(motion.time), 6)
+
+
+def test_contact_offset_carries_the_first_sample(motion, skel):
+    """At the offset MuJoCo's soft contacts carry the static first sample: no vertical root force;
+    half a millimetre higher they carry visibly less."""
+    m, ids = rf.twin_for_replay(motion)
+    off = lqr.penetration_offset(m, ids, motion)
+    assert 0.0 < off < 0.005
+    root = lqr.root_residual(m, ids, motion, off)
+    assert abs(root[0, 1]) < 1e-6 * _bw(skel)
+    assert lqr.root_residual(m, ids, motion, off - 5e-4)[0, 1] > 0.05 * _bw(skel)
+
+
+def test_feedback_scale_zero_is_open_loop(motion, replay):
+    ol = rf.forward_replay(motion, feedback=0.0, gains=replay.gains, stop_when_fallen=True)
+    assert np.abs(ol.feedback).max() < 1e-9
+    assert not ol.upright
 
 
 def test_cop_and_grf_from_cfrc_ext_equal_mj_contact_force(replay, skel):
@@ -109,27 +128,26 @@ def test_cop_and_grf_from_cfrc_ext_equal_mj_contact_force(replay, skel):
 
 
 def test_one_millisecond_is_converged(motion, replay):
-    fine = rf.forward_replay(motion, gains=replay.gains, timestep=0.00025)
+    fine = rf.forward_replay(motion, timestep=0.00025)  # gains of the 0.25 ms model
     bw = _bw(motion.skeleton)
     a = forward_metrics(replay, None, motion, 0.0, 1.0)
     b = forward_metrics(fine, None, motion, 0.0, 1.0)
     for side in ("r", "l"):
         for axis in ("y", "z"):
-            assert abs(a["grf_rmse_bw"][side][axis] - b["grf_rmse_bw"][side][axis]) < 1e-3
+            assert abs(a["grf_rmse_bw"][side][axis] - b["grf_rmse_bw"][side][axis]) < 2e-3  # both < 0.2 % BW
     assert abs(a["tracking_rmse_deg"] - b["tracking_rmse_deg"]) < 0.05
     assert np.abs(replay.grf[::4] - fine.grf[::16][: len(replay.grf[::4])]).max() < 0.01 * bw
 
 
 def test_checker_flags_scaled_torques(motion, metrics):
-    """With 80 % of the torques the servo must supply the missing fifth: its share of the total
-    torque jumps to about 0.2 and the joints lag well behind the prediction."""
+    """With 80 % of the torques the feedback must supply the missing fifth: its share of the total
+    torque jumps to about 0.2 (the LQR is stiff enough that the joints barely lag)."""
     tau = motion.tau.copy()
     tau[:, 3:] *= 0.8
     bad = dataclasses.replace(motion, tau=tau)
     m = forward_metrics(rf.forward_replay(bad), None, bad, 0.0, bad.duration)
     assert m["feedback_share"] == pytest.approx(0.2, abs=0.03)
     assert m["feedback_share"] > 4 * metrics["feedback_share"]
-    assert m["tracking_rmse_deg"] > 5 * metrics["tracking_rmse_deg"]
 
 
 def test_checker_flags_wrong_box_mass(motion):

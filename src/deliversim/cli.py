@@ -48,7 +48,7 @@ UNLOAD_DEFAULTS = {"d1": 0.2, "h1": 1.0, "d2": 0.5, "h2": 0.3}  # the baseline l
 
 def _cmd_lift(args) -> int:
     from deliversim.config import resolve_run_config
-    from deliversim.jobs import check_outputs, finish_run
+    from deliversim.jobs import check_outputs, finish_run, validation_exit
     from deliversim.model.skeleton import load_skeleton
     from deliversim.tasks.lift import SolveFailedError, solve_lift
     from deliversim.tasks.progress import reporting
@@ -69,7 +69,7 @@ def _cmd_lift(args) -> int:
         f"{args.command}: {r.status} in {r.iterations} iterations, {r.wall_time:.2f} s "
         f"(build {outcome.build_time:.1f} s), max constraint violation {r.max_violation:.1e}; wrote {out}"
     )
-    return 0
+    return validation_exit(out, args.validate)
 
 
 def _add_run_outputs(p: argparse.ArgumentParser, default_out: str) -> None:

@@ -8,7 +8,7 @@ import sys
 
 def _run(args, kind: str) -> int:
     from deliversim.config import resolve_run_config
-    from deliversim.jobs import check_outputs, finish_run
+    from deliversim.jobs import check_outputs, finish_run, validation_exit
     from deliversim.model.skeleton import load_skeleton
     from deliversim.tasks.lift import SolveFailedError
     from deliversim.tasks.progress import reporting
@@ -46,7 +46,7 @@ def _run(args, kind: str) -> int:
         f"{kind}: all phases converged, {timing} for a {motion.duration:.2f} s motion "
         f"(build {build:.1f} s); wrote {out}"
     )
-    return 0
+    return validation_exit(out, args.validate)
 
 
 CARRY_KEYS = ("speed", "weight", "step_length", "discomfort")

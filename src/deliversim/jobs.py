@@ -76,7 +76,14 @@ def write_run(
             write_figures(motion, tmp / "figures" / "phase_axis", time_axis="phase")
         trace = None
         if validate or rerun is not None or video is not None:
-            from deliversim.validate.report import FIGURE, VALIDATION, grf_figure_png, run_validation, summary_lines
+            from deliversim.validate.report import (
+                FIGURE,
+                VALIDATION,
+                failed_checks,
+                grf_figure_png,
+                run_validation,
+                summary_lines,
+            )
 
             report, fw, ol = run_validation(motion)
             trace = fw.as_trace()
@@ -84,7 +91,8 @@ def write_run(
                 write_json(report, tmp / VALIDATION)
                 (tmp / FIGURE).parent.mkdir(parents=True, exist_ok=True)
                 (tmp / FIGURE).write_bytes(grf_figure_png(motion, fw, ol, report))
-                summary_dict["validation"] = {"passed": report["passed"], "file": VALIDATION}
+                summary_dict["validation"] = {"passed": report["passed"], "file": VALIDATION,
+                                              "failed_checks": failed_checks(report)}
                 sys.stdout.write("\n".join(summary_lines(report)) + "\n")
         if rerun is not None:
             from deliversim.viz import log_rerun
@@ -97,16 +105,13 @@ def write_run(
 
             tmp_mp4 = tmp / ".video.mp4"
             fwd = report["overall"]["forward"]
-            if fwd["upright"]:
-                # The MuJoCo replay, as the person moves in the physics engine.
-                box = np.interp(trace["time"], motion.time, motion.box_mass)
-                render_video(tmp_mp4, trace["qpos"], trace["time"], box, skeleton=motion.skeleton)
-                shows = "the MuJoCo forward replay"
-            else:
-                # A replay that fell shows the fall, not the prediction: play the prediction
-                # back in the MuJoCo twin instead, and say so.
-                render_video(tmp_mp4, motion.q, motion.time, motion.box_mass, skeleton=motion.skeleton)
-                shows = f"the prediction in the MuJoCo twin (the forward replay fell at {fwd['fall_time_s']:.2f} s)"
+            # The MuJoCo forward simulation, the prediction as a translucent ghost.
+            idx = np.clip(np.searchsorted(motion.time, fw.time + 1e-9, side="right") - 1, 0, len(motion.time) - 1)
+            render_video(tmp_mp4, fw.q, fw.time, motion.box_mass[idx], skeleton=motion.skeleton, ghost=fw.q_ref,
+                         phase=motion.phase[idx])
+            shows = "the MuJoCo forward simulation, the prediction as a translucent ghost"
+            if not fwd["upright"]:
+                shows += f" (the simulation fell at {fwd['fall_time_s']:.2f} s)"
             summary_dict["video"] = shows
             sys.stdout.write(f"video: {shows}\n")
             moves.append((tmp_mp4, Path(video)))
@@ -141,3 +146,19 @@ def finish_run(args, cfg, skel: Skeleton, command: str, motion: Motion, phases: 
         niosh=cfg.niosh,
         extra=cfg.write_resolved,
     )
+
+
+def validation_exit(out: str | Path, validate: bool) -> int:
+    """Exit status of a run written to out: 1 when --validate found a failed check (the
+    last line printed names them), else 0."""
+    if not validate:
+        return 0
+    import json
+
+    from deliversim.validate.report import VALIDATION, failed_checks
+
+    failed = failed_checks(json.loads((Path(out) / VALIDATION).read_text()))
+    if not failed:
+        return 0
+    print(f"validation FAILED ({len(failed)} checks, see {Path(out) / VALIDATION}): {', '.join(failed)}")
+    return 1

@@ -6,6 +6,10 @@ duration is a whole number of frame periods, the last instant are both shown, no
 lies past the end, and a 1.0 s motion at 30 fps gives 31 frames. The trace is linearly
 interpolated at the frame times.
 
+Ghost and caption: ``render_video(..., ghost=q_pred, phase=...)`` draws a second pose (the
+prediction) as translucent GHOST_RGBA geoms into the same scene (``mjv_addGeoms``) and
+writes "phase  t = 1.23 s" into the top-left corner of each frame.
+
 Rendering quality (Mesa's software rasteriser, 640x480, 2 cores; scripts/bench_video.py):
 'fast' (default) turns off multisampling, shadows and the floor reflection (about 20 ms
 a frame, 25 ms with the H.264 encoding on an idle machine); 'high' keeps the MJCF's look
@@ -28,6 +32,7 @@ CAMERAS = ("side", "side_fixed", "perspective")
 # frames come out smaller too.
 ENCODER_ARGS = "-preset veryfast"
 # Render presets: multisampling (offsamples), and the scene flags turned off.
+GHOST_RGBA = (0.3, 0.6, 1.0, 0.35)  # the prediction's colour and opacity
 QUALITY = {
     "high": (None, ()),  # as the MJCF sets it: 4x multisampling, shadows, reflective floor
     "fast": (0, ("mjRND_SHADOW", "mjRND_REFLECTION")),
@@ -59,6 +64,27 @@ def _box_mass_at(box_mass, time: np.ndarray, at: np.ndarray) -> np.ndarray:
     return b[idx]
 
 
+def _caption(frame: np.ndarray, text: str) -> np.ndarray:
+    """frame (H, W, 3) uint8 with text drawn at the top left (white on a dark band)."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.load_default(size=max(12, frame.shape[0] // 24))
+    box = draw.textbbox((10, 8), text, font=font)
+    draw.rectangle((box[0] - 6, box[1] - 4, box[2] + 6, box[3] + 4), fill=(20, 20, 20))
+    draw.text((10, 8), text, fill=(255, 255, 255), font=font)
+    return np.asarray(img)
+
+
+def captions(time: np.ndarray, phase: np.ndarray | None, at: np.ndarray) -> list[str]:
+    """'phase  t = 1.23 s' (or 't = 1.23 s' without phases) at each frame time at (K,)."""
+    if phase is None:
+        return [f"t = {t:.2f} s" for t in at]
+    idx = np.clip(np.searchsorted(time, at + 1e-9, side="right") - 1, 0, len(time) - 1)
+    return [f"{phase[i]}  t = {t:.2f} s" for i, t in zip(idx, at, strict=True)]
+
+
 class FrameRenderer:
     """Renders qpos (14,) to RGB frames (height, width, 3) uint8 with one camera of the
     twin of ``skeleton`` (None: the packaged skeleton).
@@ -87,6 +113,8 @@ class FrameRenderer:
             self.model.vis.quality.offsamples = samples
         self._off = [getattr(mujoco.mjtRndFlag, f) for f in off_flags]
         self.data = mujoco.MjData(self.model)
+        self._ghost = mujoco.MjData(self.model)
+        self._vopt, self._pert = mujoco.MjvOption(), mujoco.MjvPerturb()
         self.camera = camera
         self._box_body = self.model.body("box").id
         self._box_geom = self.model.geom("box").id
@@ -96,8 +124,12 @@ class FrameRenderer:
         except Exception as e:  # any GL failure means the same to the user
             raise GLUnavailableError(f"{HINT} (MuJoCo said: {e})") from e
 
-    def render(self, qpos: np.ndarray, box_mass: float) -> np.ndarray:
-        """One frame at qpos (14,) (m, rad); the box is hidden when box_mass <= 0 (kg)."""
+    def render(self, qpos: np.ndarray, box_mass: float, ghost: np.ndarray | None = None,
+               caption: str | None = None) -> np.ndarray:
+        """One frame at qpos (14,) (m, rad); the box is hidden when box_mass <= 0 (kg).
+
+        ghost (14,): a second pose drawn translucent (GHOST_RGBA); caption: text at the top left.
+        """
         mj, m, d = self._mj, self.model, self.data
         m.body_mass[self._box_body] = max(box_mass, 0.0)
         m.geom_rgba[self._box_geom] = self._box_rgba if box_mass > 0 else (0, 0, 0, 0)
@@ -105,9 +137,19 @@ class FrameRenderer:
         d.qvel[:] = 0.0
         mj.mj_forward(m, d)
         self.renderer.update_scene(d, camera=self.camera)
+        scn = self.renderer.scene
+        if ghost is not None:
+            g = self._ghost
+            g.qpos[:] = ghost
+            mj.mj_kinematics(m, g)
+            n0 = scn.ngeom
+            mj.mjv_addGeoms(m, g, self._vopt, self._pert, mj.mjtCatBit.mjCAT_DYNAMIC, scn)
+            for i in range(n0, scn.ngeom):
+                scn.geoms[i].rgba[:] = GHOST_RGBA if scn.geoms[i].rgba[3] > 0 else 0.0
         for f in self._off:
-            self.renderer.scene.flags[f] = 0
-        return self.renderer.render()
+            scn.flags[f] = 0
+        frame = self.renderer.render()
+        return frame if caption is None else _caption(frame, caption)
 
     def close(self) -> None:
         self.renderer.close()
@@ -121,8 +163,12 @@ class FrameRenderer:
 
 def render_video(path: str | Path, qpos: np.ndarray, time: np.ndarray, box_mass=0.0, *, fps: float = 30.0,
                  camera: str = "side", width: int = 640, height: int = 480, quality: str = "fast",
-                 skeleton: Skeleton | None = None) -> int:
+                 skeleton: Skeleton | None = None, ghost: np.ndarray | None = None,
+                 phase: np.ndarray | None = None) -> int:
     """Render qpos (M, 14) over time (M,) (s) to an mp4 at ``path``; return the frame count.
+
+    ghost (M, 14): a second motion on the same times drawn translucent (the prediction
+    beside a simulation); phase (M,): phase names for the caption (module docstring).
 
     box_mass: kg, a scalar or one value per sample (M,) (the box is hidden where 0).
     camera: 'side' (follows the body), 'side_fixed' or 'perspective' (MJCF cameras).
@@ -145,6 +191,8 @@ def render_video(path: str | Path, qpos: np.ndarray, time: np.ndarray, box_mass=
     at = frame_times(time[0], time[-1], fps)
     q = sample_trace(time, qpos, at)
     box = _box_mass_at(box_mass, time, at)
+    gq = None if ghost is None else sample_trace(time, ghost, at)
+    text = captions(time, None if phase is None else np.asarray(phase), at)
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
@@ -152,7 +200,7 @@ def render_video(path: str | Path, qpos: np.ndarray, time: np.ndarray, box_mass=
         try:
             with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps, ffmpeg_args=ENCODER_ARGS) as writer:
                 for k in range(len(at)):
-                    writer.add_image(fr.render(q[k], float(box[k])))
+                    writer.add_image(fr.render(q[k], float(box[k]), None if gq is None else gq[k], text[k]))
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
