@@ -15,5 +15,5 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 python3 -m venv .venv
 .venv/bin/pip install -q --upgrade pip
-.venv/bin/pip install -q -e ".[dev]"
+.venv/bin/pip install -q -e ".[dev,opensim]"
 .venv/bin/rerun analytics disable >/dev/null 2>&1 || true

@@ -122,7 +122,8 @@ def test_unloaded_foot_gets_zero_force_and_holds_its_last_point(lift, tmp_path):
 def test_write_opensim_folder_and_external_loads(lift, tmp_path):
     paths = write_opensim(tmp_path / "opensim", lift)
     assert {p.name for p in paths.values()} == {"motion.mot", "motion_opensim_names.mot", "grf.mot",
-                                                "external_loads.xml"}
+                                                "external_loads.xml", "model.osim", "contact_loads.mot",
+                                                "external_loads_contacts.xml"}
     root = ET.parse(paths["external_loads"]).getroot()
     forces = root.findall(".//ExternalForce")
     assert [f.get("name") for f in forces] == ["r_foot_grf", "l_foot_grf"]

@@ -181,7 +181,7 @@ def write_grf_mot(motion: Motion, path: str | Path) -> Path:
     labels, data = grf_table(motion)
     comments = (
         "# deliversim ground reaction forces in OpenSim's ground frame: x forward, y up, z right "
-        "(deliversim: y forward, z up; OpenSim x = y, y = z)",
+        "(deliversim: y forward, z up; OpenSim x is our y, OpenSim y our z)",
         "# forces in N, points (centre of pressure, on the floor) in m, torques about the point in N m",
         f"# a foot carrying < {MIN_FORCE:g} N: force 0, point held at its last centre of pressure",
     )
@@ -213,11 +213,15 @@ def write_external_loads_xml(path: str | Path, datafile: str) -> Path:
 
 
 def write_opensim(out_dir: str | Path, motion: Motion) -> dict[str, Path]:
-    """Write motion.mot (our DOF names), motion_opensim_names.mot, grf.mot and
-    external_loads.xml into out_dir; returns {kind: path}."""
+    """Write motion.mot (our DOF names), motion_opensim_names.mot, grf.mot,
+    external_loads.xml and (for a constant box mass) model.osim, contact_loads.mot and
+    external_loads_contacts.xml into out_dir; returns {kind: path}."""
+    from deliversim.interop.osim_model import write_osim
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return {
+    model = write_osim(out, motion) if len(np.unique(motion.box_mass)) == 1 else {}
+    return {**model,
         "coordinates": write_coordinates_mot(motion, out / "motion.mot"),
         "coordinates_opensim_names": write_coordinates_mot(motion, out / "motion_opensim_names.mot", "opensim"),
         "grf": write_grf_mot(motion, out / "grf.mot"),
