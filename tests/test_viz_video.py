@@ -105,3 +105,34 @@ def test_gl_selection_respects_the_user_and_names_packages_when_none(monkeypatch
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
     with pytest.raises(GLUnavailableError, match="libegl1 libopengl0 libgl1-mesa-dri.*libosmesa6"):
         select_gl_backend()
+
+
+def test_video_shows_the_simulation_with_the_prediction_as_a_ghost(skeleton, tmp_path):
+    """The replay's video: the frame count of frame_times, each frame the MuJoCo state with
+    the prediction drawn translucent over it and a phase / time caption."""
+    from deliversim.validate import forward_replay
+
+    motion = arm_raise(skeleton, duration=0.5)
+    fw = forward_replay(motion)
+    path = tmp_path / "sim.mp4"
+    phase = motion.phase[0:1].repeat(len(fw.time))
+    n = render_video(path, fw.q, fw.time, 8.0, fps=FPS, width=W, height=H, ghost=fw.q_ref, phase=phase)
+    video = _read(path)
+    assert n == len(video) == len(frame_times(fw.time[0], fw.time[-1], FPS))
+    k = n // 2
+    at = frame_times(fw.time[0], fw.time[-1], FPS)[k]
+    j = int(round((at - fw.time[0]) / (fw.time[1] - fw.time[0])))
+    with FrameRenderer("side", W, H) as fr:
+        sim = fr.render(fw.q[j], 8.0, fw.q_ref[j], f"{phase[0]}  t = {at:.2f} s").astype(int)
+        bare = fr.render(fw.q[j], 8.0).astype(int)
+        moved = fw.q[j].copy()
+        moved[4] -= 0.8  # the arm elsewhere: a different pose
+        other = fr.render(moved, 8.0, fw.q_ref[j]).astype(int)
+    cap = (slice(0, 30), slice(0, 160))  # the caption's corner
+    assert np.abs(video[k] - sim).mean() < 3.0  # the decoded frame is that render
+    assert np.abs(video[k][cap] - sim[cap]).mean() < 0.3 * np.abs(sim[cap] - bare[cap]).mean()  # caption
+    assert np.abs(video[k] - other).mean() > np.abs(video[k] - sim).mean()  # the simulated pose
+    with FrameRenderer("side", W, H) as fr:
+        ghosted = fr.render(fw.q[j], 8.0, moved).astype(int)
+    arm = np.abs(ghosted - bare).max(axis=-1) > 30
+    assert 50 < arm.sum() < 0.2 * W * H  # the ghost shows, translucent, where only it is

@@ -77,10 +77,8 @@ def _caption(frame: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(img)
 
 
-def captions(time: np.ndarray, phase: np.ndarray | None, at: np.ndarray) -> list[str]:
-    """'phase  t = 1.23 s' (or 't = 1.23 s' without phases) at each frame time at (K,)."""
-    if phase is None:
-        return [f"t = {t:.2f} s" for t in at]
+def captions(time: np.ndarray, phase: np.ndarray, at: np.ndarray) -> list[str]:
+    """'phase  t = 1.23 s' at each frame time at (K,); phase (M,) over time (M,)."""
     idx = np.clip(np.searchsorted(time, at + 1e-9, side="right") - 1, 0, len(time) - 1)
     return [f"{phase[i]}  t = {t:.2f} s" for i, t in zip(idx, at, strict=True)]
 
@@ -168,7 +166,8 @@ def render_video(path: str | Path, qpos: np.ndarray, time: np.ndarray, box_mass=
     """Render qpos (M, 14) over time (M,) (s) to an mp4 at ``path``; return the frame count.
 
     ghost (M, 14): a second motion on the same times drawn translucent (the prediction
-    beside a simulation); phase (M,): phase names for the caption (module docstring).
+    beside a simulation); phase (M,): phase names; given, each frame gets the caption of
+    the module docstring.
 
     box_mass: kg, a scalar or one value per sample (M,) (the box is hidden where 0).
     camera: 'side' (follows the body), 'side_fixed' or 'perspective' (MJCF cameras).
@@ -192,7 +191,7 @@ def render_video(path: str | Path, qpos: np.ndarray, time: np.ndarray, box_mass=
     q = sample_trace(time, qpos, at)
     box = _box_mass_at(box_mass, time, at)
     gq = None if ghost is None else sample_trace(time, ghost, at)
-    text = captions(time, None if phase is None else np.asarray(phase), at)
+    text = [None] * len(at) if phase is None else captions(time, np.asarray(phase), at)
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
