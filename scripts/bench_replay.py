@@ -6,10 +6,13 @@ The motion is a run folder's trajectory.csv, or else the standing arm-raise fixt
 --duration seconds. Reported (wall seconds; best of --repeat, median in brackets):
   - twin build: compiling the MJCF of the skeleton (first call, then warm);
   - inverse replay on a built twin: mj_inverse with the predicted loads at every sample;
-  - forward replay with the servo and open loop (1 ms steps, contacts on): the stepping
-    loop alone and as a multiple of real time (motion seconds per wall second), and the
-    whole call (interpolation, settle, loop);
-  - validate_motion: both replays and all metrics (no files).
+  - LQR gains (lqr_gains): linearisation (mjd_transitionFD at every sample) and the
+    Riccati pass, apart;
+  - forward replay with the LQR and open loop (1 ms steps, contacts on): the stepping loop
+    alone, per step, and the replay speed as a multiple of real time counting gains +
+    loop (motion seconds per wall second; over the part simulated, which ends early when
+    MuJoCo reports a diverged state), and the whole call (interpolation, settle, loop);
+  - validate_motion: gains, both replays, the feedback-scale bisection, all metrics.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ import mujoco
 
 from deliversim.model.skeleton import load_skeleton
 from deliversim.motion.fixtures import arm_raise
-from deliversim.validate import forward_replay, inverse_replay, read_run_dir, validate_motion
+from deliversim.validate import forward_replay, inverse_replay, lqr, lqr_gains, read_run_dir, validate_motion
+from deliversim.validate.replay_forward import twin_for_replay
 from deliversim.validate.twin import load_twin
 
 
@@ -62,20 +66,30 @@ def main() -> None:
     ts = _times(lambda: inverse_replay(motion, twin=twin), args.repeat)
     print(f"inverse replay         {_fmt(ts)} on a built twin, {_fmt([x / len(motion.time) for x in ts], 1e6, 'us')} "
           "per sample")
-    for label, kw in (("forward, servo", {}), ("forward, open loop", {"feedback": False})):
-        runs, walls = [], []
+    m, ids = twin_for_replay(motion)
+    gains = []
+    ts = _times(lambda: gains.append(lqr_gains(m, ids, motion)), args.repeat)
+    lin, ric = [g.linearise_s for g in gains], [g.riccati_s for g in gains]
+    print(f"LQR gains              {_fmt(ts)}: linearise {_fmt(lin)} ({len(motion.time)} samples), Riccati "
+          f"{_fmt(ric)} ({len(gains[0].time)} grid steps of {lqr.LQR_STEP_S * 1e3:g} ms)")
+    g_best = min(ts)
+    for label, kw in (("forward, LQR", {}), ("forward, open loop", {"feedback": 0.0})):
+        runs = []
 
         def once(kw=kw, runs=runs):
-            runs.append(forward_replay(motion, **kw))
+            runs.append(forward_replay(motion, gains=gains[0], twin=(m, ids), **kw))
 
         walls = _times(once, args.repeat)
         loop = [r.wall_s for r in runs]
         sim = runs[0].end_time - motion.time[0]
-        fell = "" if runs[0].upright else f" (fell at {runs[0].fall_time:.3f} s; stepped on to the end)"
-        print(f"{label:<22} loop {_fmt(loop)} for {sim:.3g} s simulated = {sim / min(loop):.1f} x real time "
-              f"[{sim / statistics.median(loop):.1f}]; whole call {_fmt(walls)}{fell}")
+        steps = len(runs[0].time)
+        fell = "" if runs[0].upright else f" (fell at {runs[0].fall_time:.3f} s)"
+        fell += "; diverged, stopped" if runs[0].diverged else ""
+        print(f"{label:<22} loop {_fmt(loop)} for {sim:.3g} s simulated ({1e6 * min(loop) / steps:.1f} us a step) = "
+              f"{sim / min(loop):.1f} x real time, {sim / (min(loop) + g_best):.1f} x with the gains; whole call "
+              f"{_fmt(walls)}{fell}")
     ts = _times(lambda: validate_motion(motion), max(1, args.repeat // 2))
-    print(f"validate_motion        {_fmt(ts)} (inverse + servo + open-loop replays, metrics)")
+    print(f"validate_motion        {_fmt(ts)} (inverse, gains, LQR and open-loop replays, bisection, metrics)")
 
 
 if __name__ == "__main__":

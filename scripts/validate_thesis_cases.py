@@ -6,9 +6,9 @@ deliversim.validate.metrics).
 
 Columns: inverse replay (mj_inverse with the predicted loads, contacts off): tau_rel_err
 and the root residual (N or N m); forward replay (contacts on, predicted torques plus the
-light servo): GRF RMSE over body weight per foot and axis, joint tracking RMSE (deg), the
+time-varying LQR): GRF RMSE over body weight per foot and axis, joint tracking RMSE (deg), the
 feedback share of the motor torque, upright to the end, the share of steps with the CoP
-inside the foot, and how long the open-loop playback (no servo) stays upright (s).
+inside the foot, and how long the open-loop playback (no feedback) stays upright (s).
 With --out, each case's validation.json and figures/validation_grf.png go to DIR/<case>/.
 Exit status 1 if a case fails to solve or a validator check fails.
 """

@@ -25,7 +25,8 @@ velocity gain is unstable at 1 ms).
 
 Cost (Bryson's rule: each term divided by the square of its tolerated size; finite horizon,
 terminal cost = running cost):
-  R = diag(1 / tau_max^2), tau_max the larger magnitude of each motor's ctrlrange;
+  R = diag(1 / (TORQUE_FRACTION tau_max)^2), tau_max the larger magnitude of each motor's
+  ctrlrange;
   Q = C' W C with rows: centre of mass y relative to the mean of the loaded contact points
   (COM_SUPPORT_M) and its rate (COM_RATE_MPS), trunk pitch global_rot + spine (PITCH_RAD),
   plus every coordinate (JOINT_RAD; m for the translations) and every velocity
@@ -54,6 +55,7 @@ PITCH_RAD = 0.05  # rad (about 3 deg), tolerated trunk pitch error
 JOINT_RAD = 0.2  # rad (m for global_y, global_z), tolerated coordinate error
 RATE_RADPS = 2.0  # rad/s (m/s), tolerated velocity error
 OFFSET_BRACKET_M = (-0.02, 0.02)  # m, search interval of the contact offset
+TORQUE_FRACTION = 1.0  # tolerated feedback torque as a fraction of each motor's limit (R)
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,7 @@ def lqr_gains(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float | N
     t_lin = _time.perf_counter() - t
     t = _time.perf_counter()
     tau_max = np.maximum(np.abs(m.actuator_ctrlrange[:, 0]), np.abs(m.actuator_ctrlrange[:, 1]))
-    R = np.diag(tau_max**-2.0)
+    R = np.diag((TORQUE_FRACTION * tau_max) ** -2.0)
     grid = motion.time[0] + LQR_STEP_S * np.arange(int(np.ceil(motion.duration / LQR_STEP_S - 1e-9)) + 1)
     mid = np.minimum(grid + 0.5 * LQR_STEP_S, motion.time[-1])
     idx = np.clip(np.searchsorted(motion.time, mid), 1, len(motion.time) - 1)

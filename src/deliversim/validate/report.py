@@ -291,7 +291,8 @@ def grf_figure_png(motion: Motion, fw: ForwardReplay, ol: ForwardReplay | None, 
         for i, axis in enumerate(("y", "z")):
             ax = axes[0 if axis == "z" else 1, f]
             ax.plot(motion.time, motion.grf()[side][:, i], color="black", lw=2.2, ls="--", label="prediction")
-            ax.plot(fw.time, fw.grf[:, f, i], color="C0", lw=0.9, label="MuJoCo, torques + LQR")
+            up = fw.time < (fw.fall_time if fw.fall_time is not None else np.inf)  # a fallen body's forces: off
+            ax.plot(fw.time[up], fw.grf[up, f, i], color="C0", lw=0.9, label="MuJoCo, torques + LQR")
             if ol is not None:
                 ax.plot(ol.time, ol.grf[:, f, i], color="0.6", lw=0.7, label="MuJoCo, open loop")
             for k, (name, t0) in enumerate(bounds):
@@ -308,6 +309,9 @@ def grf_figure_png(motion: Motion, fw: ForwardReplay, ol: ForwardReplay | None, 
             extra = f", RMSE {100 * rmse:.2f} % BW" if rmse is not None else ""
             ax.set_title(f"{foot} foot, {label}{extra}", fontsize=10)
             ax.set_ylabel(f"GRF {axis} (N)")
+            pred = motion.grf()[side][:, i]
+            span = max(float(np.ptp(pred)), 0.2 * motion.skeleton.total_mass * motion.skeleton.gravity)
+            ax.set_ylim(pred.min() - 0.5 * span, pred.max() + 0.5 * span)  # spikes are clipped
             ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("time (s)")
