@@ -138,8 +138,7 @@ def test_one_millisecond_is_converged(motion, replay):
     # The LQR is designed on each step's own discrete model: sub-degree tracking differs
     # (0.18 against 0.59 deg), the forces do not.
     assert a["tracking_rmse_deg"] < 1.0 and b["tracking_rmse_deg"] < 1.0
-    pointwise = np.abs(replay.grf[::4] - fine.grf[::16][: len(replay.grf[::4])])
-    assert pointwise[:-3].max() < 0.01 * bw  # the last 10 ms: the LQR's horizon end differs (1.7 % BW)
+    assert np.abs(replay.grf[::4] - fine.grf[::16][: len(replay.grf[::4])]).max() < 0.01 * bw
 
 
 def test_checker_flags_scaled_torques(motion, metrics):

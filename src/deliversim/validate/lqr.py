@@ -24,7 +24,8 @@ which MuJoCo's discrete integrator treats implicitly (the toes are light: explic
 velocity gain is unstable at 1 ms).
 
 Cost (Bryson's rule: each term divided by the square of its tolerated size; finite horizon,
-terminal cost = running cost):
+terminal cost the stationary (infinite-horizon) cost-to-go at the last sample, so the gains
+do not fade at the end):
   R = diag(1 / (TORQUE_FRACTION tau_max)^2), tau_max the larger magnitude of each motor's
   ctrlrange;
   Q = C' W C with rows: centre of mass y relative to the mean of the loaded contact points
@@ -41,6 +42,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+import scipy.linalg
 
 from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.motion.motion import Motion
@@ -194,7 +196,10 @@ def riccati(As, Bs, Qs, R, idx: np.ndarray) -> np.ndarray:
     """Finite-horizon discrete Riccati on the grid: (G, nu, nx) gains, grid g using sample idx[g]."""
     G = len(idx)
     K = np.empty((G, Bs.shape[2], Bs.shape[1]))
-    P = Qs[idx[-1]].copy()
+    try:  # terminal cost: the stationary cost-to-go of the last sample (the body keeps standing)
+        P = scipy.linalg.solve_discrete_are(As[idx[-1]], Bs[idx[-1]], Qs[idx[-1]], R)
+    except (np.linalg.LinAlgError, ValueError):
+        P = Qs[idx[-1]].copy()
     for g in range(G - 1, -1, -1):
         A, B = As[idx[g]], Bs[idx[g]]
         BP = B.T @ P
