@@ -69,5 +69,5 @@ def test_inverse_dynamics_tool_reproduces_the_default_delivery(skeleton):
     from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 
     motion = solve_delivery(skeleton, DeliverySettings()).motion
-    err = torque_agreement(motion, opensim_inverse_dynamics(motion, substeps=400))
+    err = torque_agreement(motion, opensim_inverse_dynamics(motion))
     assert max(err.values()) < 0.01, err

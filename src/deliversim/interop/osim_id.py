@@ -1,10 +1,13 @@
 """OpenSim's InverseDynamicsTool on the exported model, motion and contact loads.
 
 Needs the optional ``opensim`` package (``pip install -e ".[opensim]"``). The coordinates
-go to OpenSim resampled SUBSTEPS times finer than the samples by quintic Hermite
-interpolation of (q, qd, qdd), so the tool's spline differentiation returns the predicted
-accelerations at the sample times (on the samples alone its spline smooths them away);
-the torques are compared at the sample times. The tool runs in a child process
+go to OpenSim resampled SUBSTEPS times finer than the samples by a degree-9 Hermite
+interpolant of (q, qd, qdd, jerk, snap) (jerk and snap by finite differences of qdd), so
+the tool's quintic spline (C4) differentiates back the predicted accelerations at the
+sample times. A C2 quintic Hermite of (q, qd, qdd) alone jumps in jerk at every sample,
+which the tool's spline smooths: 12 % of the hip's peak torque in walking at 20 substeps,
+1 % at 400; the C4 interpolant gives 0.04 % at 20. The torques are compared at the
+sample times. The tool runs in a child process
 (``_osim_run.py``): OpenSim's bundled CasADi clashes with the casadi package.
 """
 
@@ -30,14 +33,16 @@ PAD_S = 0.1  # s, coordinates extrapolated past each end (the tool's spline is p
 
 def dense_motion(motion: Motion, substeps: int = SUBSTEPS, pad: float = PAD_S) -> Motion:
     """The motion's coordinates on a grid substeps times finer (sample times kept exactly),
-    extended by pad (s) at both ends (the quintic extrapolated)."""
+    extended by pad (s) at both ends (extrapolated); module docstring."""
     t = motion.time
     h = float(np.min(np.diff(t))) / substeps
     n_pad = int(np.ceil(pad / h))
     fine = np.concatenate([t[0] - h * np.arange(n_pad, 0, -1)]
                           + [np.linspace(a, b, substeps, endpoint=False) for a, b in zip(t[:-1], t[1:], strict=True)]
                           + [t[-1] + h * np.arange(n_pad + 1)])
-    q = BPoly.from_derivatives(t, np.stack([motion.q, motion.qd, motion.qdd], axis=1))(fine)
+    jerk = np.gradient(motion.qdd, t, axis=0)
+    snap = np.gradient(jerk, t, axis=0)
+    q = BPoly.from_derivatives(t, np.stack([motion.q, motion.qd, motion.qdd, jerk, snap], axis=1))(fine)
     n = len(fine)
     idx = np.clip(np.searchsorted(t, fine + 1e-12, side="right") - 1, 0, len(t) - 1)
     zeros = np.zeros((n, 14))
@@ -54,9 +59,7 @@ def opensim_inverse_dynamics(motion: Motion, work_dir: str | Path | None = None,
                               substeps: int = SUBSTEPS) -> np.ndarray:
     """(N, 14) generalised forces OpenSim's InverseDynamicsTool finds at the sample times
     (N m; N for global_y, global_z), DOF order. One tool run per phase (the accelerations
-    jump where phases join), each with the model and contact loads of its phase. The
-    tool's quintic spline misses the jumps in jerk at the samples by about h times the jump:
-    walking needs substeps ~ 400 for 1 % (20 leaves 12 % at the hips), a lift 20."""
+    jump where phases join), each with the model and contact loads of its phase."""
     out = np.empty((len(motion.time), len(DOF_NAMES)))
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(work_dir or tmp).resolve()
