@@ -65,7 +65,10 @@ def opensim_inverse_dynamics(motion: Motion, work_dir: str | Path | None = None,
         work = Path(work_dir or tmp).resolve()
         for k, name in enumerate(motion.phases):
             sl = motion.phase_slice(name)
-            part = _phase(motion, sl)
+            # Times to the microsecond, as trajectory.csv holds them: with the solver's own
+            # times (0.0282948601602557 s steps) the tool's torques in the transitions were
+            # off by up to 10 % of a joint's peak (cause not found; rounded: 4e-4).
+            part = _phase(dataclasses.replace(motion, time=np.round(motion.time, 6)), sl)
             res_dir = work / f"id_{k}_{name}"
             files = write_osim(res_dir, part)
             xml = files["external_loads_contacts"]

@@ -6,9 +6,10 @@ validation.json (all numbers SI; see deliversim.validate.metrics for each metric
     settings   integrator, timestep, LQR (grid, cost), contact offset, settle, fall band, CoP margin
     overall    {"inverse": {...}, "contact": {...}, "forward": {...}} over the whole motion
     phases     {name: {"t_start", "t_end", "inverse", "contact", "forward"}}; forward holds
-               "min_feedback_scale": the smallest tested scale of the LQR feedback (0..1,
-               bisection over the whole motion, FEEDBACK_BISECTIONS halvings) that stays
-               upright to the window's end (None: not even 1)
+               "min_feedback_scale": the smallest tested scale of the LQR feedback (0..1)
+               that stays upright to the window's end (None: not even 1); the bisection
+               (FEEDBACK_BISECTIONS halvings) aims at the last phase end that full
+               feedback reaches upright
     checks     [{"name", "value", "limit", "passed"}]: the acceptance limits, per phase
                (upright, vertical GRF RMSE per foot, feedback share) and overall (inverse)
     passed     all checks passed
@@ -158,11 +159,12 @@ def _feedback_scaling(motion: Motion, gains, twin, fw: ForwardReplay, ol: Forwar
     if ol is not None:
         tried[0.0] = reach(ol)
     lo, hi = 0.0, 1.0
-    if tried[1.0] > motion.time[-1]:
+    target = max((e for e in ends if tried[1.0] > e + 1e-9), default=None)  # as far as s = 1 stays up
+    if target is not None and tried.get(0.0, -1.0) <= target:
         for _ in range(FEEDBACK_BISECTIONS):
             mid = 0.5 * (lo + hi)
             tried[mid] = reach(forward_replay(motion, feedback=mid, gains=gains, stop_when_fallen=True, twin=twin))
-            lo, hi = (lo, mid) if tried[mid] > motion.time[-1] else (mid, hi)
+            lo, hi = (lo, mid) if tried[mid] > target + 1e-9 else (mid, hi)
     out = [min((s for s, r in tried.items() if r > e + 1e-9), default=None) for e in ends]
     return out, time.perf_counter() - t
 
