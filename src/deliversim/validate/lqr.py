@@ -44,7 +44,6 @@ import mujoco
 import numpy as np
 import scipy.linalg
 
-from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.motion.motion import Motion
 from deliversim.validate.twin import TwinIds, set_box_mass
 
@@ -225,7 +224,3 @@ def lqr_gains(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float | N
     K = riccati(As, Bs, Qs, R, idx)
     return LqrGains(grid, K, float(offset), agree, t_lin, _time.perf_counter() - t)
 
-
-def contact_keys() -> list[str]:
-    """Names of the 6 contact points, CONTACT_KEYS order ('heel_r', ...)."""
-    return [f"{n}_{s}" for s, n in CONTACT_KEYS]

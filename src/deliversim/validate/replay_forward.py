@@ -223,6 +223,8 @@ def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) ->
     n, diverged = steps, False
     step, rne, dot = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot
     biasprm, g_now = m.actuator_biasprm, -1
+    g_list, K_list, bias_list = g_idx.tolist(), list(K_off), list(bias)  # plain ints and views: cheaper per step
+    com_root = subtree_com[root]
     t_wall = _time.perf_counter()
     for k in range(steps):
         x = x_rec[k]
@@ -230,11 +232,11 @@ def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) ->
         x[nv:] = qvel
         if k in box_changes:
             set_box_mass(m, ids, ref["box"][k])
-        g = g_idx[k]
+        g = g_list[k]
         if g != g_now:
-            biasprm[:, :3] = bias[g]
+            biasprm[:, :3] = bias_list[g]
             g_now = g
-        d_ctrl[:] = c[k] - dot(K_off[g], x)
+        d_ctrl[:] = c[k] - dot(K_list[g], x)
         step(m, d)  # what is read below belongs to step k's state
         if d.time < (k + 0.5) * dt:  # MuJoCo reset an unstable state (time back to 0)
             n, diverged = k, True
@@ -243,7 +245,7 @@ def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) ->
         tau_rec[k] = act_force
         site_rec[k] = site_xpos
         cf_rec[k] = cfrc_ext
-        c_rec[k] = subtree_com[root]
+        c_rec[k] = com_root
         if stop_when_fallen and k % check == 0 and _fallen(site_rec[k:k + 1], x_rec[k:k + 1], h_ref[k:k + 1],
                                                             p_ref[k:k + 1], ids).any():
             n = k + 1

@@ -85,32 +85,6 @@ def set_box_mass(m: mujoco.MjModel, ids: TwinIds, mass: float) -> None:
     m.body_subtreemass[0] += delta
 
 
-def subtree(m: mujoco.MjModel, body: int) -> list[int]:
-    """Bodies of the subtree rooted at ``body`` (itself included)."""
-    out = []
-    for b in range(1, m.nbody):
-        a = b
-        while a > 0 and a != body:
-            a = m.body_parentid[a]
-        if a == body:
-            out.append(b)
-    return out
-
-
-def inertia_about_axis(m: mujoco.MjModel, d: mujoco.MjData, bodies: list[int], point: np.ndarray) -> float:
-    """Moment of inertia (kg m^2) of ``bodies`` about the world x axis through ``point`` (3,).
-
-    Needs d's kinematics (xipos, ximat) to be current.
-    """
-    total = 0.0
-    for b in bodies:
-        R = d.ximat[b].reshape(3, 3)
-        Ixx = (R @ np.diag(m.body_inertia[b]) @ R.T)[0, 0]
-        r = d.xipos[b] - point
-        total += Ixx + m.body_mass[b] * (r[1] ** 2 + r[2] ** 2)
-    return float(total)
-
-
 def actuated_names() -> list[str]:
     """Names of the 11 actuated joints (= motor names), in DOF order."""
     return [DOF_NAMES[i] for i in ACTUATED_DOFS]
