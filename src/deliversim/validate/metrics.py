@@ -4,12 +4,14 @@ Inverse replay, per sample: tau_rel_err (max joint torque error over the window'
 |tau_pred|, at least TAU_SCALE_FLOOR_NM), tau_abs_err_Nm (N m, and per joint),
 root_residual (the force MuJoCo needs on the unactuated DOFs: N, N, N m; per DOF).
 
-Forward replay, per 1 ms step: grf_rmse_bw (MuJoCo's floor force against the predicted,
-per foot and axis, over body weight without the box), tracking_rmse_deg (11 actuated
-joints, and per joint), feedback_share (RMS feedback / RMS motor torque), upright,
-cop_inside_share (loaded feet whose CoP lies more than COP_MARGIN_M inside the heel..toe
-span), cop_rmse_m (per foot, where both carry load), open_loop_upright_s,
-torque_limit_exceed_share and max_torque_limit_ratio (tau / its limit; > 1 exceeds).
+Forward replay, per 1 ms step up to a fall: grf_rmse_bw (MuJoCo's floor force against the
+predicted, per foot and axis, over body weight without the box), tracking_rmse_deg (11
+actuated joints, and per joint), feedback_share (RMS feedback / RMS motor torque; per joint
+RMS and peak in feedback_share_per_joint), upright, cop_inside_share, cop_rmse_m,
+open_loop_upright_s, torque_limit_exceed_share and max_torque_limit_ratio (> 1 exceeds).
+MuJoCo's soft contacts, per sample (the reference lowered by the contact offset):
+root_residual_rms_bw / _max_bw (mj_inverse's root force with contacts on, over body
+weight) and contact_agreement (MuJoCo's contacts against the prediction's loaded set).
 
 What each measures and its acceptance limit: docs/validation.md.
 """
@@ -50,6 +52,19 @@ def inverse_metrics(inv: InverseReplay, motion: Motion, sl: slice) -> dict:
     }
 
 
+def _ratio(a: float, b: float) -> float | None:
+    return _f(a / b) if b > 0 else None
+
+
+def contact_metrics(root: np.ndarray, agreement: np.ndarray, motion: Motion, sl: slice) -> dict:
+    """Soft-contact metrics of the module docstring; root (N, 3), agreement (N, 6) bool."""
+    bw = motion.skeleton.total_mass * motion.skeleton.gravity
+    r = root[sl] / bw
+    return {"root_residual_rms_bw": dict(zip(_ROOT_KEYS, np.sqrt(np.mean(r**2, axis=0)).tolist(), strict=True)),
+            "root_residual_max_bw": dict(zip(_ROOT_KEYS, np.abs(r).max(axis=0).tolist(), strict=True)),
+            "contact_agreement": float(np.mean(agreement[sl]))}
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
 
@@ -59,6 +74,8 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
     """Metrics of the module docstring for the steps with t0 <= time <= t1 (s)."""
     bw = motion.skeleton.total_mass * motion.skeleton.gravity
     w = (fw.time >= t0 - 1e-9) & (fw.time <= t1 + 1e-9)
+    if fw.fall_time is not None:  # a fallen body's forces say nothing about the prediction
+        w &= fw.time < fw.fall_time
     upright = fw.end_time >= t1 - 1e-9 and (fw.fall_time is None or fw.fall_time > t1)
     out: dict = {"upright": bool(upright), "steps": int(w.sum())}
     if open_loop is not None:
@@ -74,6 +91,11 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
                                                   strict=True))
     total = _rms(fw.tau[w])
     out["feedback_share"] = _f(_rms(fw.feedback[w]) / total) if total > 0 else 0.0
+    fb, tau_w = fw.feedback[w], fw.tau[w]
+    out["feedback_share_per_joint"] = {
+        n: {"rms": _ratio(_rms(fb[:, j]), _rms(tau_w[:, j])),
+            "peak": _ratio(np.abs(fb[:, j]).max(), np.abs(tau_w[:, j]).max())}
+        for j, n in enumerate(_ACT_NAMES)}
     cop, span = fw.cop[w], fw.span[w]
     lo, hi = np.minimum(span[..., 0], span[..., 1]), np.maximum(span[..., 0], span[..., 1])
     loaded = np.isfinite(cop)
