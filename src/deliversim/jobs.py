@@ -6,7 +6,7 @@ step succeeded: a bad input or a failed solve leaves nothing behind.
 
 from __future__ import annotations
 
-import os
+import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -14,21 +14,19 @@ from pathlib import Path
 import numpy as np
 
 from deliversim import __version__
-from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.io import atomic_dir, write_json, write_trajectory_csv
 from deliversim.motion.motion import Motion
+from deliversim.output_paths import check_out_dir, check_out_file
 
 
 def check_outputs(out: str | Path, rerun: str | None, video: str | None) -> None:
-    """Refuse output paths that cannot work, before any solve."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} is a file; give a folder (it is created if missing)")
-    if rerun is not None and not str(rerun).endswith(".rrd"):
-        raise UsageError(f"--rerun {rerun}: the recording file must end in .rrd")
-    if video is not None and not str(video).endswith(".mp4"):
-        raise UsageError(f"--video {video}: the video file must end in .mp4")
+    """Refuse output paths that cannot be written (deliversim.output_paths), before any solve."""
+    check_out_dir(out)
+    if rerun is not None:
+        check_out_file(rerun, "--rerun", ".rrd")
+    if video is not None:
+        check_out_file(video, "--video", ".mp4")
 
 
 def summary(skel: Skeleton, command: str, inputs: dict, motion: Motion, phases: dict) -> dict:
@@ -76,7 +74,14 @@ def write_run(
             write_figures(motion, tmp / "figures" / "phase_axis", time_axis="phase")
         trace = None
         if validate or rerun is not None or video is not None:
-            from deliversim.validate.report import FIGURE, VALIDATION, grf_figure_png, run_validation, summary_lines
+            from deliversim.validate.report import (
+                FIGURE,
+                VALIDATION,
+                failed_checks,
+                grf_figure_png,
+                run_validation,
+                summary_lines,
+            )
 
             report, fw, ol = run_validation(motion)
             trace = fw.as_trace()
@@ -84,7 +89,8 @@ def write_run(
                 write_json(report, tmp / VALIDATION)
                 (tmp / FIGURE).parent.mkdir(parents=True, exist_ok=True)
                 (tmp / FIGURE).write_bytes(grf_figure_png(motion, fw, ol, report))
-                summary_dict["validation"] = {"passed": report["passed"], "file": VALIDATION}
+                summary_dict["validation"] = {"passed": report["passed"], "file": VALIDATION,
+                                              "failed_checks": failed_checks(report)}
                 sys.stdout.write("\n".join(summary_lines(report)) + "\n")
         if rerun is not None:
             from deliversim.viz import log_rerun
@@ -97,16 +103,13 @@ def write_run(
 
             tmp_mp4 = tmp / ".video.mp4"
             fwd = report["overall"]["forward"]
-            if fwd["upright"]:
-                # The MuJoCo replay, as the person moves in the physics engine.
-                box = np.interp(trace["time"], motion.time, motion.box_mass)
-                render_video(tmp_mp4, trace["qpos"], trace["time"], box, skeleton=motion.skeleton)
-                shows = "the MuJoCo forward replay"
-            else:
-                # A replay that fell shows the fall, not the prediction: play the prediction
-                # back in the MuJoCo twin instead, and say so.
-                render_video(tmp_mp4, motion.q, motion.time, motion.box_mass, skeleton=motion.skeleton)
-                shows = f"the prediction in the MuJoCo twin (the forward replay fell at {fwd['fall_time_s']:.2f} s)"
+            # The MuJoCo forward simulation, the prediction as a translucent ghost.
+            idx = np.clip(np.searchsorted(motion.time, fw.time + 1e-9, side="right") - 1, 0, len(motion.time) - 1)
+            render_video(tmp_mp4, fw.q, fw.time, motion.box_mass[idx], skeleton=motion.skeleton, ghost=fw.q_ref,
+                         phase=motion.phase[idx])
+            shows = "the MuJoCo forward simulation, the prediction as a translucent ghost"
+            if not fwd["upright"]:
+                shows += f" (the simulation fell at {fwd['fall_time_s']:.2f} s)"
             summary_dict["video"] = shows
             sys.stdout.write(f"video: {shows}\n")
             moves.append((tmp_mp4, Path(video)))
@@ -121,7 +124,7 @@ def write_run(
     for src_rel, dest in moves:
         src = out / src_rel.name
         dest.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(src, dest) if src.exists() else None
+        shutil.move(src, dest) if src.exists() else None  # also across file systems
     return out
 
 
@@ -141,3 +144,19 @@ def finish_run(args, cfg, skel: Skeleton, command: str, motion: Motion, phases: 
         niosh=cfg.niosh,
         extra=cfg.write_resolved,
     )
+
+
+def validation_exit(out: str | Path, validate: bool) -> int:
+    """Exit status of a run written to out: 1 when --validate found a failed check (the
+    last line printed names them), else 0."""
+    if not validate:
+        return 0
+    import json
+
+    from deliversim.validate.report import VALIDATION, failed_checks
+
+    failed = failed_checks(json.loads((Path(out) / VALIDATION).read_text()))
+    if not failed:
+        return 0
+    print(f"validation FAILED ({len(failed)} checks, see {Path(out) / VALIDATION}): {', '.join(failed)}")
+    return 1

@@ -1,26 +1,19 @@
 """Validation metrics over a time window (the whole motion or one phase).
 
-Inverse replay (per sample of the window):
-    tau_rel_err        max |tau_mujoco - tau_pred| over actuated joints, divided by the
-                       largest |tau_pred| of the window (at least TAU_SCALE_FLOOR_NM)
-    tau_abs_err_Nm     max |tau_mujoco - tau_pred| (N m), and per joint
-    root_residual      max |root force| MuJoCo needs on the unactuated DOFs (N or N m),
-                       and per DOF (global_y, global_z in N; global_rot in N m)
+Inverse replay, per sample: tau_rel_err (max joint torque error over the window's largest
+|tau_pred|, at least TAU_SCALE_FLOOR_NM), tau_abs_err_Nm (N m, and per joint),
+root_residual (the force MuJoCo needs on the unactuated DOFs: N, N, N m; per DOF).
 
-Forward replay (per 1 ms step of the window):
-    grf_rmse_bw        RMSE of MuJoCo's floor force against the prediction's, per foot and
-                       axis, over body weight (skeleton mass x g, box excluded)
-    tracking_rmse_deg  RMS joint angle error over the 11 actuated joints (deg), and per joint
-    feedback_share     RMS(feedback torque) / RMS(total motor torque), actuated joints
-    upright            not fallen before the window's end (see replay_forward)
-    cop_inside_share   share of (step, loaded foot) pairs whose CoP lies inside the foot's
-                       heel..toe span, more than COP_MARGIN_M from either end (a CoP on the
-                       end means the foot pivots about it)
-    cop_rmse_m         RMSE of MuJoCo's CoP against the predicted one, per foot, where both
-                       feet carry load
-    open_loop_upright_s  seconds of the window the open-loop playback stays upright
-    torque_limit_exceed_share  share of steps with any motor torque outside its ctrlrange
-    max_torque_limit_ratio     largest tau / limit (the limit on tau's side); > 1 exceeds
+Forward replay, per 1 ms step up to a fall: grf_rmse_bw (MuJoCo's floor force against the
+predicted, per foot and axis, over body weight without the box), tracking_rmse_deg (11
+actuated joints, and per joint), feedback_share (RMS feedback / RMS motor torque; per joint
+RMS and peak in feedback_share_per_joint), upright, cop_inside_share, cop_rmse_m,
+open_loop_upright_s, torque_limit_exceed_share and max_torque_limit_ratio (> 1 exceeds).
+MuJoCo's soft contacts, per sample (the reference lowered by the contact offset):
+root_residual_rms_bw / _max_bw (mj_inverse's root force with contacts on, over body
+weight) and contact_agreement (MuJoCo's contacts against the prediction's loaded set).
+
+What each measures and its acceptance limit: docs/validation.md.
 """
 
 from __future__ import annotations
@@ -59,6 +52,19 @@ def inverse_metrics(inv: InverseReplay, motion: Motion, sl: slice) -> dict:
     }
 
 
+def _ratio(a: float, b: float) -> float | None:
+    return _f(a / b) if b > 0 else None
+
+
+def contact_metrics(root: np.ndarray, agreement: np.ndarray, motion: Motion, sl: slice) -> dict:
+    """Soft-contact metrics of the module docstring; root (N, 3), agreement (N, 6) bool."""
+    bw = motion.skeleton.total_mass * motion.skeleton.gravity
+    r = root[sl] / bw
+    return {"root_residual_rms_bw": dict(zip(_ROOT_KEYS, np.sqrt(np.mean(r**2, axis=0)).tolist(), strict=True)),
+            "root_residual_max_bw": dict(zip(_ROOT_KEYS, np.abs(r).max(axis=0).tolist(), strict=True)),
+            "contact_agreement": float(np.mean(agreement[sl]))}
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
 
@@ -68,6 +74,8 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
     """Metrics of the module docstring for the steps with t0 <= time <= t1 (s)."""
     bw = motion.skeleton.total_mass * motion.skeleton.gravity
     w = (fw.time >= t0 - 1e-9) & (fw.time <= t1 + 1e-9)
+    if fw.fall_time is not None:  # a fallen body's forces say nothing about the prediction
+        w &= fw.time < fw.fall_time
     upright = fw.end_time >= t1 - 1e-9 and (fw.fall_time is None or fw.fall_time > t1)
     out: dict = {"upright": bool(upright), "steps": int(w.sum())}
     if open_loop is not None:
@@ -83,6 +91,11 @@ def forward_metrics(fw: ForwardReplay, open_loop: ForwardReplay | None, motion: 
                                                   strict=True))
     total = _rms(fw.tau[w])
     out["feedback_share"] = _f(_rms(fw.feedback[w]) / total) if total > 0 else 0.0
+    fb, tau_w = fw.feedback[w], fw.tau[w]
+    out["feedback_share_per_joint"] = {
+        n: {"rms": _ratio(_rms(fb[:, j]), _rms(tau_w[:, j])),
+            "peak": _ratio(np.abs(fb[:, j]).max(), np.abs(tau_w[:, j]).max())}
+        for j, n in enumerate(_ACT_NAMES)}
     cop, span = fw.cop[w], fw.span[w]
     lo, hi = np.minimum(span[..., 0], span[..., 1]), np.maximum(span[..., 0], span[..., 1])
     loaded = np.isfinite(cop)
