@@ -1,15 +1,18 @@
-"""Joint ranges of the predicted carrying step against published normal walking.
+"""The predicted carrying step against published normal walking, on the dense output.
 
     .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J]
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
-(warm-started from the seeds, so a few seconds) and prints, in degrees: the swing-knee
-peak flexion, the stance-knee peak flexion in the first half of stance, the hip range over
-the gait cycle (both legs of the step: one in stance, the other in swing), the ankle
-range and the pelvis-tilt range, at the default step length (printed; see
-deliversim.tasks.carry.default_step_length). Reference (adult normal walking at a
-self-selected speed, Winter 1991 and Perry 1992): swing knee 60-65, stance knee 15-20,
-hip range 40-45, ankle range 25-30; pelvis tilt range ~4.
+(warm-started from the seeds) and evaluates it at 1 kHz from the solution
+(deliversim.tasks.dense). It prints, per case: the stance knee's peak flexion in loading
+(first half of stance), the swing knee's peak, the hip and ankle ranges over the gait
+cycle (both legs of the step), the pelvis-tilt range (deg); the peak joint speeds of the
+knee, hip and ankle (rad/s); the stance foot's vertical GRF peaks and trough in body-plus-
+box weights, and how many local extrema of more than 5 % of that weight it has in stance
+(a double hump has three). Normal walking (adults, self-selected speed; Winter 1991,
+Perry 1992; GRF: Winter 1991, Fig. 4.11): stance knee 15-20, swing knee 60-65, hip range
+40-45, ankle range 25-30, pelvis ~4 deg; knee <= 6-7, hip <= 3-4, ankle <= 4-5 rad/s;
+vertical GRF peaks 1.1-1.2 weights, trough ~0.7.
 """
 
 from __future__ import annotations
@@ -20,24 +23,76 @@ import numpy as np
 
 from deliversim import load_skeleton
 from deliversim.tasks.carry import C_DISCOMFORT_CARRY, TOE_OFF, CarrySettings, solve_carry
+from deliversim.tasks.dense import evaluate_phase, uniform_times
 
 CASES = [(80.0, 1.0), (80.0, 1.2), (80.0, 1.4), (160.0, 1.2)]
-NORMAL = {"swing knee": "60-65", "stance knee": "15-20", "hip range": "40-45", "ankle range": "25-30", "pelvis": "~4"}
+NORMAL = {
+    "stance knee": "15-20",
+    "swing knee": "60-65",
+    "hip range": "40-45",
+    "ankle range": "25-30",
+    "pelvis": "~4",
+    "knee rad/s": "<=6-7",
+    "hip rad/s": "<=3-4",
+    "ankle rad/s": "<=4-5",
+    "GRF peak 1": "1.1-1.2",
+    "GRF trough": "~0.7",
+    "GRF peak 2": "1.1-1.2",
+    "GRF extrema": "3",
+}
 
 
-def ranges(motion) -> dict[str, float]:
-    """Gait figures (deg) of one solved carrying step (right leg in stance, left in swing)."""
-    deg = np.degrees(motion.q)
-    s = motion.time / motion.duration
-    hip = np.concatenate([deg[:, 6], deg[:, 10]])
-    ankle = np.concatenate([deg[:, 8], deg[:, 12]])
+def _extrema(x: np.ndarray, tol: float) -> list[int]:
+    """Indices of the alternating local maxima and minima of x that stand out from their
+    neighbours by more than tol (hysteresis)."""
+    ext, trend, k = [], 0, 0
+    for i in range(1, len(x)):
+        if trend == 0:
+            if abs(x[i] - x[0]) > tol:
+                trend, k = (1 if x[i] > x[0] else -1), i
+        elif trend * (x[i] - x[k]) >= 0:
+            k = i
+        elif trend * (x[k] - x[i]) > tol:
+            ext.append(k)
+            trend, k = -trend, i
+    return ext
+
+
+def gait_table(skel, outcome) -> dict[str, float]:
+    """Figures of one solved carrying step (right leg in stance over the gait cycle: its
+    stance is this step and the mirrored next one until the right toe-off)."""
+    r = outcome.result
+    m = evaluate_phase(outcome, uniform_times(r.duration, 1000.0))
+    s = m.time / r.duration
+    deg = np.degrees(m.q)
+    weight = (skel.total_mass + outcome.params["box_mass"]) * skel.gravity
+    # The right foot's stance: this step (s in [0, 1]) and the next (mirrored: the left
+    # foot's figures of this step) until toe-off at s = TOE_OFF.
+    fz_r = m.f_contact[:, 1:6:2].sum(axis=1) / weight
+    fz_l = m.f_contact[:, 7:12:2].sum(axis=1) / weight
+    stance = np.concatenate([fz_r, fz_l[s <= TOE_OFF]])
+    n1 = int(np.sum(s < 0.5))
+    i1 = int(np.argmax(stance[:n1]))
+    i2 = n1 + int(np.argmax(stance[n1:]))
+    first_half = s <= 0.5 * (1 + TOE_OFF)
     return {
+        "stance knee": float(deg[first_half, 7].max()),
         "swing knee": float(deg[s > TOE_OFF, 11].max()),
-        "stance knee": float(deg[s <= 0.5, 7].max()),
-        "hip range": float(np.ptp(hip)),
-        "ankle range": float(np.ptp(ankle)),
+        "hip range": float(np.ptp(np.concatenate([deg[:, 6], deg[:, 10]]))),
+        "ankle range": float(np.ptp(np.concatenate([deg[:, 8], deg[:, 12]]))),
         "pelvis": float(np.ptp(deg[:, 2])),
+        "knee rad/s": float(np.abs(m.qd[:, [7, 11]]).max()),
+        "hip rad/s": float(np.abs(m.qd[:, [6, 10]]).max()),
+        "ankle rad/s": float(np.abs(m.qd[:, [8, 12]]).max()),
+        "GRF peak 1": float(stance[i1]),
+        "GRF trough": float(stance[i1 : i2 + 1].min()),
+        "GRF peak 2": float(stance[i2]),
+        "GRF extrema": float(len(_extrema(stance, 0.05))),
     }
+
+
+def _digits(key: str) -> int:
+    return 1 if "rad/s" in key else 2 if key.startswith("GRF") and key != "GRF extrema" else 0
 
 
 def main() -> None:
@@ -45,13 +100,15 @@ def main() -> None:
     ap.add_argument("--discomfort", type=float, default=C_DISCOMFORT_CARRY, help="c_j of the carrying step")
     args = ap.parse_args()
     skel = load_skeleton()
-    print(f"{'case':<22}" + "".join(f"{k:>13}" for k in NORMAL))
-    print(f"{'normal':<22}" + "".join(f"{v:>13}" for v in NORMAL.values()))
+    width = 12
+    print(f"{'case':<24}" + "".join(f"{k:>{width}}" for k in NORMAL))
+    print(f"{'normal walking':<24}" + "".join(f"{v:>{width}}" for v in NORMAL.values()))
     for weight, speed in CASES:
         o = solve_carry(skel, CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort))
-        r = ranges(o.motion)
+        t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"
-        print(f"{label:<22}" + "".join(f"{r[k]:13.0f}" for k in NORMAL))
+        cells = "".join(f"{t[k]:{width}.{_digits(k)}f}" for k in NORMAL)
+        print(f"{label:<24}" + cells)
 
 
 if __name__ == "__main__":

@@ -47,6 +47,7 @@ def _cmd_lift(args) -> int:
     from deliversim.config import resolve_run_config
     from deliversim.jobs import check_outputs, finish_run, validation_exit
     from deliversim.model.skeleton import load_skeleton
+    from deliversim.tasks.dense import evaluate_phase, uniform_times
     from deliversim.tasks.lift import SolveFailedError, solve_lift
     from deliversim.tasks.progress import reporting
 
@@ -60,7 +61,8 @@ def _cmd_lift(args) -> int:
     except SolveFailedError as e:
         sys.stderr.write(f"deliversim: {e}; nothing written\n")
         return 1
-    out = finish_run(args, cfg, skel, args.command, outcome.motion, {args.command: outcome.summary()})
+    motion = evaluate_phase(outcome, uniform_times(outcome.result.duration), args.command)
+    out = finish_run(args, cfg, skel, args.command, motion, {args.command: outcome.summary()})
     r = outcome.result
     print(
         f"{args.command}: {r.status} in {r.iterations} iterations, {r.wall_time:.2f} s "

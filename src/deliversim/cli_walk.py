@@ -20,17 +20,19 @@ def _run(args, kind: str) -> int:
     try:
         with reporting(None if args.quiet else kind):
             if kind == "carry":
-                from deliversim.tasks.carry import mirrored_steps, solve_carry
+                from deliversim.tasks.carry import solve_carry
+                from deliversim.tasks.dense import dense_sequence
 
                 outcome = solve_carry(skel, settings)
-                motion = mirrored_steps(outcome.motion, outcome.extra["step_length_m"], args.steps)
+                L = outcome.extra["step_length_m"]
+                motion = dense_sequence([(outcome, k * L, k % 2 == 1, "carry") for k in range(args.steps)])
                 phases = {"carry": outcome.summary()}
                 boundaries, wall = None, outcome.result.wall_time
             else:
                 from deliversim.tasks.deliver import solve_delivery
 
                 outcome = solve_delivery(skel, settings)
-                motion = outcome.motion
+                motion = outcome.dense_motion()
                 phases = outcome.summary()
                 boundaries = outcome.boundaries
                 wall = outcome.solve_wall_time

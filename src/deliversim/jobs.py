@@ -18,6 +18,7 @@ from deliversim.model.skeleton import Skeleton
 from deliversim.motion.io import atomic_dir, write_json, write_trajectory_csv
 from deliversim.motion.motion import Motion
 from deliversim.output_paths import check_out_dir, check_out_file
+from deliversim.tasks.dense import residual_report
 
 
 def check_outputs(out: str | Path, rerun: str | None, video: str | None) -> None:
@@ -46,7 +47,7 @@ def summary(skel: Skeleton, command: str, inputs: dict, motion: Motion, phases: 
         "all_converged": all(p["success"] for p in phases.values()),
         "phases": phases,
         "peak_torques": motion.peak_torques(),
-    }
+    } | residual_report(motion)
 
 
 def write_run(

@@ -44,10 +44,10 @@ from deliversim.tasks.gait import (
     mirror_forces,
     mirror_u,
 )
-from deliversim.tasks.joins import second_derivative_rows
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.posture import reach_posture
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
+from deliversim.tasks.refine import coarse_first, coarse_numerics
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
 
@@ -58,12 +58,7 @@ STEP_RANGE = (0.2, 1.0)  # m, step length (the default is 0.24 m at 0.3 m/s)
 # steps/min; the default step at the walk-run transition (~1.95 m/s here) is a cadence of 163
 CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
-# A foot touching down keeps its own acceleration (u columns of its ball and pitches): it
-# lands at rest, and a landing with zero acceleration too (C2) tripled the step's objective
-# and flexed the swing knee to 95 deg (docs/findings/smooth_walking.md); people's heel
-# stops in an impact.
-LANDING_FOOT_COLUMNS = {"r": tuple(range(6, 10)), "l": tuple(range(10, 14))}
-CARRY_SAMPLES = 61  # constraint samples of a step (docs/findings/smooth_walking.md)
+CARRY_SAMPLES = 21  # constraint samples of a step, 2 per knot interval (docs/findings/smooth_walking.md)
 FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
 TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
@@ -98,18 +93,19 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 
 def carry_numerics() -> Numerics:
     """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), CARRY_SAMPLES
-    samples (6 per knot interval, 7.5 ms apart at 1.2 m/s: between them the root residual
-    stays within 1% of the weight, tests/test_dense.py), force and torque rates penalised.
+    samples, force and torque rates penalised. Six samples per knot interval keep the root
+    residual between samples within 1 % of the weight, two (the default, for build time,
+    memory and speed) within ~6 % (docs/findings/smooth_walking.md).
 
     Force regularisation 1e-2 (1e-4 for the lift): double support leaves the split between
     the feet flatter (docs/findings/carrying.md). The legs are checked against
-    overstretching at the midpoints between samples (deliversim.tasks.problem)."""
+    overstretching at the quarter points between samples (deliversim.tasks.problem)."""
     return Numerics(
         n_ctrl=13,
         n_samples=CARRY_SAMPLES,
         force_regularisation=1e-2,
         max_iter=1500,
-        checks_per_interval=1,
+        checks_per_interval=3,
         force_rate=FORCE_RATE,
         torque_rate=TORQUE_RATE,
     )
@@ -211,17 +207,14 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
         du1 - mirror_u(du0),
         [end_entries(n, j, "d1") + end_entries(n, m[j], "d0") for j in range(14)],
     )
-    # Accelerations repeat too (mirrored), so the steps join C2 and the torques are
-    # continuous from one step to the next (tasks/joins.py), except the landing foot's
-    # (LANDING_FOOT_COLUMNS).
-    dd0, dd1 = second_derivative_rows(pb, 0), second_derivative_rows(pb, -1)
-    cols = [j for j in range(14) if j not in LANDING_FOOT_COLUMNS["l"]]
-    boundary_equal(
-        pb,
-        "symmetry_qdd",
-        (dd1 - mirror_u(dd0))[cols],
-        [end_entries(n, j, "a1") + end_entries(n, m[j], "a0") for j in cols],
-    )
+    # Upper-body (spine, shoulder, elbow) accelerations repeat too, so the arm torques are
+    # continuous from one step to the next; the pelvis's follow from the root equations
+    # with positions, velocities and forces periodic. Not the feet's: a landing foot that
+    # must also land with zero acceleration (C2) tripled the step's objective
+    # (docs/findings/smooth_walking.md).
+    dd0 = pb.C[0, 3:6] - 2 * pb.C[1, 3:6] + pb.C[2, 3:6]
+    dd1 = pb.C[-1, 3:6] - 2 * pb.C[-2, 3:6] + pb.C[-3, 3:6]
+    pb.equal("symmetry_qdd_upper", dd1 - dd0)
     # Forces repeat mirrored; rows where both forces are held at 0 by the schedule are dropped.
     sl = pb.layout.slices()["F"]
     S = pb.num.n_samples
@@ -329,20 +322,21 @@ def solve_carry(
     if x0 is not None:
         r = pb.solve(params, x0)
     else:
-        capped = []
+        first = []
 
-        def guess():
-            """The kinematic guess, solved with the stance knee capped (COLD_STANCE_KNEE_CAP):
-            (x, multipliers) of that solve, or the kinematic x if it failed."""
-            x_kin = _carry_guess(skel, pb, L, box_mass)
-            c = pb.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess")
-            capped.append(c)
+        def capped(p: CompiledPhase):
+            """The kinematic guess, solved on p with the stance knee capped
+            (COLD_STANCE_KNEE_CAP): (x, multipliers) of that solve, or the kinematic x."""
+            x_kin = _carry_guess(skel, p, L, box_mass)
+            c = p.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess")
+            first.append(c)
             return (c.x, (c.lam_x, c.lam_g)) if c.success else x_kin
 
-        r = solve_from_seed_or_guess("carry", pb, params, guess, exclude_seeds)
-        if capped:
-            cap = np.degrees(COLD_STANCE_KNEE_CAP)
-            r = with_first_solve(r, capped[0], f"the stance knee capped at {cap:.0f} deg")
+        pc = carry_problem(skel, coarse_numerics(settings.numerics))
+        r = solve_from_seed_or_guess("carry", pb, params, coarse_first(pb, pc, params, capped, first), exclude_seeds)
+        if first:
+            what = f"the stance knee capped at {np.degrees(COLD_STANCE_KNEE_CAP):.0f} deg"
+            r = with_first_solve(r, first[-1], what + ("" if pc is pb else f", on {pc.layout.n_samples} samples"))
     if not r.success:
         raise SolveFailedError("carry", r)
     out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry", pb, params)

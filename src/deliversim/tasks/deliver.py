@@ -21,7 +21,6 @@ import numpy as np
 
 from deliversim.cli_errors import UsageError
 from deliversim.model.skeleton import Skeleton
-from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks import progress, threads
@@ -35,9 +34,10 @@ from deliversim.tasks.carry import (
     walking_guess,
 )
 from deliversim.tasks.coordinates import foot_space_of
-from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase
+from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import SolveResult
+from deliversim.tasks.refine import coarse_first, coarse_numerics
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import LiftSettings
 from deliversim.tasks.transition import (
@@ -112,35 +112,17 @@ class DeliveryOutcome:
         return {name: o.summary() for name, o in self.phases.items()}
 
     def dense_motion(self, rate: float = OUTPUT_RATE) -> Motion:
-        """The delivery on a uniform grid of `rate` Hz from t = 0 (the last row at its end),
-        every row evaluated from the phase it falls in (tasks/dense.py)."""
-        durations = [o.result.duration for o, _, _, _ in self.parts]
-        starts = np.concatenate([[0.0], np.cumsum(durations)])
-        t = np.arange(int(np.floor(starts[-1] * rate + 1e-9)) + 1) / rate
-        if starts[-1] - t[-1] > 1e-9:
-            t = np.append(t, starts[-1])
-        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.parts) - 1)
-        pieces = []
-        for k, (o, dy, mirror, name) in enumerate(self.parts):
-            local = t[which == k] - starts[k]
-            if len(local):
-                pieces.append(shift_motion(evaluate_phase(o, local, name), dy, mirror, name, starts[k]))
-        return _stack(pieces)
+        """The delivery on a uniform grid of `rate` Hz, every row evaluated from the solved
+        phase it falls in (tasks/dense.py)."""
+        return dense_sequence(self.parts, rate)
 
 
-def _stack(pieces: list[Motion]) -> Motion:
-    """Motions of consecutive time ranges (no shared rows) as one."""
-    keys = ("time", "q", "qd", "qdd", "tau", "f_contact", "box_mass", "phase")
-    cols = {k: np.concatenate([getattr(m, k) for m in pieces]) for k in keys}
-    info = {k: v for m in pieces for k, v in m.info.items()}
-    return Motion(pieces[0].skeleton, **cols, info=info)
-
-
-def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(u, du/dt, d2u/dt2) of a foot-space phase solution at s = 0 (which=0) or s = 1 (which=-1)."""
+def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray]:
+    """(u, du/dt) of a foot-space phase solution at s = 0 (which=0) or s = 1 (which=-1)."""
     C = pb.layout.unpack(x)["C"]
-    _, N1, N2 = basis(pb.layout.n_ctrl, [0.0 if which == 0 else 1.0])
-    return C[which].copy(), (N1 @ C)[0] / duration, (N2 @ C)[0] / duration**2
+    k = 3.0 * (pb.layout.n_ctrl - 3)
+    du = k * (C[1] - C[0]) if which == 0 else k * (C[-1] - C[-2])
+    return C[which].copy(), du / duration
 
 
 def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
@@ -209,15 +191,9 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     return out
 
 
-def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(u, du/dt, d2u/dt2) (14,) each of the carrying step at its start (right heel strike)."""
+def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray]:
+    """(u, du/dt) (14,) each of the carrying step at its start (right heel strike)."""
     return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
-
-
-def _standing_udd(qdd: np.ndarray) -> np.ndarray:
-    """Foot-space accelerations (14,) of a state with both feet flat: the pelvis and upper
-    body's are the joints' (the first six DOFs), the planted feet's zero."""
-    return np.concatenate([qdd[:6], np.zeros(8)])
 
 
 def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> float:
@@ -230,7 +206,7 @@ def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> flo
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
-    uc0, duc0, dduc0 = _carry_start(carry, settings)
+    uc0, duc0 = _carry_start(carry, settings)
     L = carry.extra["step_length_m"]
     u_start = foot_space_of(skel, lift.motion.q[-1])[0]
     u_end = _shifted_u(uc0, _carry_frame_shift(skel, carry, 0.0))  # moved by the first step in the problem
@@ -242,33 +218,32 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
         "ankle_y": [0.0, 0.0],
         "u0": u_start,
         "du0": np.zeros(14),
-        "udd0": _standing_udd(lift.motion.qdd[-1]),
-        "f0": lift.motion.f_contact[-1],
         "u1": u_end,
         "du1": duc0,
-        "udd1": dduc0,
-        "f1": carry.motion.f_contact[0],
         "step_length": L,
         "box_ceiling": box_ceiling(lift.motion, -1),
     }
     u_guess = _shifted_u(u_end, FIRST_STEP_GUESS * L)
-    held = []
+    held_first = []
 
-    def guess():
-        """The kinematic guess solved with the first step held at FIRST_STEP_GUESS (released
-        from there, primal and dual: from the guess the free first step is infeasible for
-        IPOPT), or the kinematic x if that failed."""
-        x_kin = walking_guess(skel, tpb, u_start, u_guess, feet1, (0.0, 0.0), 1.6, (FIRST_STEP_GUESS,))
-        lbx, ubx = tpb.lbx.copy(), tpb.ubx.copy()
-        k = first_step_index(tpb)
+    def held(p):
+        """The kinematic guess solved on p with the first step held at FIRST_STEP_GUESS
+        (released from there, primal and dual: from the guess the free first step is
+        infeasible for IPOPT), or the kinematic x if that failed."""
+        x_kin = walking_guess(skel, p, u_start, u_guess, feet1, (0.0, 0.0), 1.6, (FIRST_STEP_GUESS,))
+        lbx, ubx = p.lbx.copy(), p.ubx.copy()
+        k = first_step_index(p)
         lbx[k] = ubx[k] = FIRST_STEP_GUESS
-        h = tpb.solve(params, x_kin, lbx=lbx, ubx=ubx)
-        held.append(h)
+        h = p.solve(params, x_kin, lbx=lbx, ubx=ubx)
+        held_first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
-    t1, x = _solve_transition(skel, "start", params, guess, "transition_1")
-    if held:
-        t1.result = with_first_solve(t1.result, held[0], f"the first step held at {FIRST_STEP_GUESS:g}")
+    pc = transition_problem(skel, coarse_numerics(transition_numerics("start")), "start")
+    t1, x = _solve_transition(skel, "start", params, coarse_first(tpb, pc, params, held, held_first), "transition_1")
+    if held_first:
+        what = f"the first step held at {FIRST_STEP_GUESS:g}"
+        what += "" if pc is tpb else f", on {pc.layout.n_samples} samples"
+        t1.result = with_first_solve(t1.result, held_first[-1], what)
     first = first_step(tpb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
     return t1, _carry_frame_shift(skel, carry, first)
@@ -282,7 +257,7 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     solved in the carrying step's frame (so its inputs, and its seed, do not depend on N).
     The unload starts standing, feet together, solved with the feet at y = 0 and shifted."""
     L3 = skel.lengths["foot"]
-    uc0, duc0, dduc0 = _carry_start(carry, settings)
+    uc0, duc0 = _carry_start(carry, settings)
     spb = transition_problem(skel, transition_numerics("stop"), "stop")
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
@@ -293,19 +268,22 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         "ankle_y": [0.0, 0.0],
         "u0": uc0,
         "du0": duc0,
-        "udd0": dduc0,
-        "f0": carry.motion.f_contact[0],
         "box_ceiling": ceiling,
     }
-    t2, _ = _solve_transition(
-        skel, "stop", params, lambda: walking_guess(skel, spb, uc0, u_stand, feet2, (0.0, 0.0), 1.0), "transition_2"
-    )
+    pc = transition_problem(skel, coarse_numerics(transition_numerics("stop")), "stop")
+    first = []
+
+    def kinematic(p):
+        return walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0)
+
+    t2, _ = _solve_transition(skel, "stop", params, coarse_first(spb, pc, params, kinematic, first), "transition_2")
+    if first:
+        t2.result = with_first_solve(t2.result, first[-1], f"{pc.layout.n_samples} samples")
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
-    end = (q_stand, np.zeros(14), t2.motion.qdd[-1], t2.motion.f_contact[-1])
-    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=end)
+    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     return t2, unload, feet_y
 

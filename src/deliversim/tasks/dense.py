@@ -15,6 +15,7 @@ import numpy as np
 from deliversim.dynamics.functions import N_CONTACT, dynamics_functions
 from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion
+from deliversim.motion.shift import shift_motion
 from deliversim.tasks.coordinates import derivative_map
 
 OUTPUT_RATE = 200.0  # Hz, trajectory.csv and every output built from the dense motion
@@ -24,7 +25,23 @@ def uniform_times(duration: float, rate: float = OUTPUT_RATE) -> np.ndarray:
     """(n,) times 0, 1/rate, ... up to and including duration (s): the last step may be shorter."""
     n = int(np.floor(duration * rate + 1e-9))
     t = np.arange(n + 1) / rate
-    return t if abs(t[-1] - duration) < 1e-12 else np.append(t, duration)
+    return t if abs(t[-1] - duration) < 1e-9 else np.append(t, duration)
+
+
+def dense_sequence(parts: list[tuple], rate: float = OUTPUT_RATE) -> Motion:
+    """Solved phases played one after the other on one uniform grid of `rate` Hz from t = 0
+    (its last row at the end). parts: (PhaseOutcome, y shift (m), mirrored, phase name)."""
+    starts = np.concatenate([[0.0], np.cumsum([o.result.duration for o, _, _, _ in parts])])
+    t = uniform_times(starts[-1], rate)
+    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(parts) - 1)
+    pieces = []
+    for k, (o, dy, mirror, name) in enumerate(parts):
+        local = t[which == k] - starts[k]
+        if len(local):
+            pieces.append(shift_motion(evaluate_phase(o, local, name), dy, mirror, name, starts[k]))
+    keys = ("time", "q", "qd", "qdd", "tau", "f_contact", "box_mass", "phase")
+    cols = {k: np.concatenate([getattr(m, k) for m in pieces]) for k in keys}
+    return Motion(pieces[0].skeleton, **cols, info={k: v for m in pieces for k, v in m.info.items()})
 
 
 def evaluate_phase(outcome, t: np.ndarray, phase: str | None = None) -> Motion:
@@ -52,3 +69,15 @@ def evaluate_phase(outcome, t: np.ndarray, phase: str | None = None) -> Motion:
 def max_root_residual(m: Motion) -> float:
     """Largest |root residual| force (N) over the rows of a motion (global_y, global_z)."""
     return float(np.max(np.abs(m.tau[:, :2])))
+
+
+def residual_report(m: Motion) -> dict:
+    """For summary.json: the output rate (Hz) and the largest root residual force (N) and
+    moment (N m) over all rows and per phase."""
+    per = {p: float(np.max(np.abs(m.tau[m.phase == p, :2]))) for p in m.phases}
+    return {
+        "output_rate_Hz": float(round(1.0 / np.median(np.diff(m.time)), 6)) if len(m.time) > 1 else None,
+        "max_root_residual_N": max_root_residual(m),
+        "max_root_residual_moment_Nm": float(np.max(np.abs(m.tau[:, 2]))),
+        "max_root_residual_N_per_phase": per,
+    }

@@ -63,12 +63,11 @@ def boundary_equal(pb: PhaseProblem, name: str, expr, rows_of_entries: list[list
 
 
 def end_entries(n_ctrl: int, col: int, which: str) -> list[tuple[int, int]]:
-    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0'), u'(1) ('d1'), u''(0)
-    ('a0') or u''(1) ('a1') of a column."""
+    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0') or u'(1) ('d1') of a column."""
     last = n_ctrl - 1
-    k = {"q": 1, "d": 2, "a": 3}[which[0]]
-    rows = range(k) if which[1] == "0" else range(last, last - k, -1)
-    return [(r, col) for r in rows]
+    return {"q0": [(0, col)], "q1": [(last, col)], "d0": [(0, col), (1, col)], "d1": [(last, col), (last - 1, col)]}[
+        which
+    ]
 
 
 def fix_ctrl(pb: PhaseProblem, col: int, rows, value: float) -> None:

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-import casadi as ca
 import numpy as np
 
 from deliversim.model.skeleton import Skeleton
@@ -25,7 +24,6 @@ from deliversim.motion.bspline import fit
 from deliversim.motion.motion import Motion
 from deliversim.tasks.contact import box_clear_of_body
 from deliversim.tasks.coordinates import planted_map, project
-from deliversim.tasks.joins import match_acceleration, match_forces
 from deliversim.tasks.posture import reach_posture
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem, SolveResult
 from deliversim.tasks.seeds import solve_from_seed_or_guess
@@ -48,8 +46,7 @@ def lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool = False) 
     """The compiled lift NLP (built once per skeleton, numerics and start kind).
 
     Parameters: duration (s), box_mass (kg), box_start (2,), box_end (2,) (m, relative to
-    the ankles); with fixed_start also q0, qd0, qdd0 (14,) and f0 (12,, N), the previous
-    phase's final state and contact forces (a C2 join, tasks/joins.py).
+    the ankles); with fixed_start also q0 (14,) and qd0 (14,).
     """
     pb = PhaseProblem(skel, numerics, planted_map(skel, ("r", "l")))
     start, end = pb.param("box_start", 2), pb.param("box_end", 2)
@@ -60,9 +57,6 @@ def lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool = False) 
         u0, ud0 = pb.independent_at(0)
         pb.equal("start_q", u0 - pb.param("q0", 14)[ind])
         pb.equal("start_qd", ud0 - pb.param("qd0", 14)[ind])
-        udd0 = ca.DM.zeros(pb.coords.n_independent) + pb.param("qdd0", 14)[ind]
-        match_acceleration(pb, "start_qdd", 0, udd0)
-        match_forces(pb, "start_forces", 0, pb.param("f0", 12))
     else:
         pb.equal("box_start", hand[0, :].T - start)
         pb.rest_at("start")
@@ -134,14 +128,13 @@ def solve_lift(
     skel: Skeleton,
     settings: LiftSettings,
     phase: str = "lift",
-    start_state: tuple[np.ndarray, ...] | None = None,
+    start_state: tuple[np.ndarray, np.ndarray] | None = None,
     feet_y: float = 0.0,
 ) -> PhaseOutcome:
     """Solve a lift or an unload. Raises SolveFailedError when IPOPT fails; never returns a failed motion.
 
-    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0, qdd0)
-    (14,) each and f0 (12,, N), to start from a previous phase's final state and contact
-    forces instead of at the box.
+    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0),
+    each (14,), to start from a previous phase's final state instead of at the box.
     """
     settings.validate(skel)
     box_mass = settings.weight / skel.gravity
@@ -154,7 +147,7 @@ def solve_lift(
         "box_end": [feet_y + settings.d2, settings.h2],
     }
     if start_state is not None:
-        params["q0"], params["qd0"], params["qdd0"], params["f0"] = start_state
+        params["q0"], params["qd0"] = start_state
 
     def guess() -> np.ndarray:
         q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)

@@ -33,7 +33,6 @@ from deliversim.tasks.carry import (
     BOX_BAND,
     BOX_OFFSET_BOUNDS,
     CARRY_SAMPLES,
-    LANDING_FOOT_COLUMNS,
     TOE_OFF,
     carry_numerics,
     hold_box,
@@ -41,7 +40,6 @@ from deliversim.tasks.carry import (
 )
 from deliversim.tasks.discomfort import discomfort
 from deliversim.tasks.gait import apply_schedule, boundary_equal, contact_mask, end_entries, end_values, fix_ctrl
-from deliversim.tasks.joins import match_acceleration, match_forces
 from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.settings import Numerics
 
@@ -73,10 +71,9 @@ def transition_numerics(kind: str) -> Numerics:
 
 @lru_cache(maxsize=4)
 def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> CompiledPhase:
-    """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0, udd0 (start
-    state in foot-space coordinates and their first and second time derivatives), f0 (12,
-    N: the contact forces there), and for 'start' also u1, du1, udd1, f1 (the carrying
-    step's first state and forces, placed as if the first step had no length: the solution
+    """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0 (start state in
+    foot-space coordinates and their time derivatives), and for 'start' also u1, du1 (the
+    carrying step's first state, placed as if the first step had no length: the solution
     puts it first_step(x) further ahead) and step_length (m); last box_ceiling (m, the
     hand's highest height above the pelvis point: box_ceiling())."""
     pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind == "start" else 3)
@@ -111,9 +108,6 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         )
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
-        body = [j for j in range(14) if j not in LANDING_FOOT_COLUMNS["r"]]
-        match_acceleration(pb, "end_state_qdd", -1, pb.param("udd1", 14), cols=body)
-        match_forces(pb, "end_forces", -1, pb.param("f1", 12))
     elif kind == "stop":
         right = apply_schedule(pb, "r", [(0.0, 1.0, "flat")], u0p[6])
         left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], u0p[10])
@@ -126,8 +120,6 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     # Start state last: the schedules above have fixed some of its entries already.
     boundary_equal(pb, "start_state_q", u0 - u0p, rows("q0"))
     boundary_equal(pb, "start_state_qd", d0 - pb.T * du0p, rows("d0"))
-    match_acceleration(pb, "start_state_qdd", 0, pb.param("udd0", 14))
-    match_forces(pb, "start_forces", 0, pb.param("f0", 12))
     pb.set_force_bounds(contact_mask(right, left))
     hold_box(pb, band=False)
     rel = pb.pos("hand")[:, 1] - pb.pos("pelvis")[:, 1]

@@ -2,7 +2,9 @@
 
 Inverse replay, per sample: tau_rel_err (max joint torque error over the window's largest
 |tau_pred|, at least TAU_SCALE_FLOOR_NM), tau_abs_err_Nm (N m, and per joint),
-root_residual (the force MuJoCo needs on the unactuated DOFs: N, N, N m; per DOF).
+root_residual (MuJoCo's force on the unactuated DOFs against the prediction's own: N, N,
+N m; per DOF), prediction_root_residual_bw (the prediction's largest root force over body
+weight: zero at the optimisation's samples, small between them).
 
 Forward replay, per 1 ms step up to a fall: grf_rmse_bw (MuJoCo's floor force against the
 predicted, per foot and axis, over body weight without the box), tracking_rmse_deg (11
@@ -42,13 +44,18 @@ def inverse_metrics(inv: InverseReplay, motion: Motion, sl: slice) -> dict:
     act = list(ACTUATED_DOFS)
     err = np.abs(inv.tau[sl, act] - motion.tau[sl, act])
     scale = max(float(np.max(np.abs(motion.tau[sl, act]))), TAU_SCALE_FLOOR_NM)
-    root = np.abs(inv.tau[sl][:, list(ROOT_DOFS)])
+    root_dofs = list(ROOT_DOFS)
+    # MuJoCo's root residual against the prediction's own (zero at the optimisation's
+    # samples, small between them: tasks/dense.py), and the prediction's over body weight.
+    root = np.abs(inv.tau[sl][:, root_dofs] - motion.tau[sl][:, root_dofs])
+    weight = motion.skeleton.total_mass * motion.skeleton.gravity
     return {
         "tau_rel_err": float(err.max() / scale),
         "tau_abs_err_Nm": float(err.max()),
         "tau_abs_err_per_joint_Nm": dict(zip(_ACT_NAMES, err.max(axis=0).tolist(), strict=True)),
         "root_residual": float(root.max()),
         "root_residual_components": dict(zip(_ROOT_KEYS, root.max(axis=0).tolist(), strict=True)),
+        "prediction_root_residual_bw": float(np.abs(motion.tau[sl, :2]).max() / weight),
     }
 
 

@@ -1,0 +1,54 @@
+"""Cold starts of the walking phases on a coarse grid first (grid refinement).
+
+The walking phases impose their constraints on six samples per knot interval (between
+them the motion must stay balanced: docs/findings/smooth_walking.md). From a kinematic
+guess IPOPT needs hundreds of iterations there; the same problem on two samples per knot
+interval (the same splines, a third of the work per iteration) takes them at a third of
+the cost, and its solution, resampled, starts the fine problem close to its optimum.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from deliversim.tasks.problem import CompiledPhase, SolveResult
+from deliversim.tasks.settings import Numerics
+
+COARSE_SAMPLES_PER_KNOT = 2
+
+
+def coarse_numerics(num: Numerics) -> Numerics:
+    """The same numerics with two samples per knot interval (and a check point between)."""
+    return replace(num, n_samples=COARSE_SAMPLES_PER_KNOT * (num.n_ctrl - 3) + 1, checks_per_interval=3)
+
+
+def resample(coarse: CompiledPhase, x: np.ndarray, fine: CompiledPhase) -> np.ndarray:
+    """A fine-grid decision vector from a coarse-grid one: the same control points,
+    duration and extras, the contact forces interpolated linearly at the fine samples."""
+    v = coarse.layout.unpack(x)
+    s_c = np.linspace(0.0, 1.0, coarse.layout.n_samples)
+    s_f = np.linspace(0.0, 1.0, fine.layout.n_samples)
+    F = np.stack([np.interp(s_f, s_c, v["F"][:, k]) for k in range(v["F"].shape[1])], axis=1)
+    return np.clip(fine.layout.pack(v["C"], F, v["T"], v["extra"]), fine.lbx, fine.ubx)
+
+
+def coarse_first(fine: CompiledPhase, coarse: CompiledPhase, params: dict, guess_for, record: list):
+    """A guess() for solve_from_seed_or_guess on the fine problem: guess_for(coarse) (x0,
+    or (x0, (lam_x, lam_g))) solved on the coarse problem, resampled; the coarse
+    SolveResult is appended to record (for with_first_solve). Where the fine problem is no
+    finer, guess_for(fine) itself."""
+
+    def guess() -> np.ndarray:
+        if coarse.layout.n_samples >= fine.layout.n_samples:
+            return guess_for(fine)
+        g = guess_for(coarse)
+        x0, lam = g if isinstance(g, tuple) else (g, None)
+        r: SolveResult = coarse.solve(params, x0, lam=lam)
+        if not r.success and r.max_violation <= 1e-6:
+            r = coarse.solve(params, r.x, lam=(r.lam_x, r.lam_g))
+        record.append(r)
+        return resample(coarse, r.x if r.success else x0, fine)
+
+    return guess

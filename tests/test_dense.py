@@ -1,0 +1,137 @@
+"""The solution between the optimisation's samples (issue 15): the dense output, its
+consistency, the root residual between samples, smooth contact forces and C2 joins."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from deliversim.dynamics.functions import dynamics_functions
+from deliversim.jobs import summary
+from deliversim.motion.io import read_trajectory_csv, write_trajectory_csv
+from deliversim.motion.shift import shift_motion
+from deliversim.tasks.carry import CarrySettings, solve_carry
+from deliversim.tasks.deliver import DeliverySettings, solve_delivery
+from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase, max_root_residual
+
+LEG = {"r": list(range(6, 10)), "l": list(range(10, 14))}
+
+
+@pytest.fixture(scope="module")
+def delivery(skeleton):
+    return solve_delivery(skeleton, DeliverySettings())
+
+
+@pytest.fixture(scope="module")
+def dense(delivery):
+    return delivery.dense_motion()
+
+
+def _weight(skel) -> float:
+    return skel.total_mass * skel.gravity
+
+
+def test_output_is_a_uniform_grid_of_at_least_100_hz(dense, delivery):
+    dt = np.diff(dense.time)
+    assert OUTPUT_RATE >= 100.0
+    assert np.allclose(dt[:-1], 1.0 / OUTPUT_RATE, atol=1e-12) and 0 < dt[-1] <= 1.0 / OUTPUT_RATE + 1e-12
+    total = sum(o.result.duration for o, _, _, _ in delivery.parts)
+    assert dense.time[0] == 0.0 and abs(dense.time[-1] - total) < 1e-9
+    assert dense.phases == ["lift", "transition_1", "carry", "transition_2", "unload"]
+
+
+def test_every_row_is_the_inverse_dynamics_of_its_state_and_forces(dense, skeleton, tmp_path):
+    """Through trajectory.csv: the torques of each row are the inverse dynamics of that row's
+    q, qd, qdd with that row's contact forces and box."""
+    write_trajectory_csv(dense, tmp_path / "trajectory.csv")
+    m = read_trajectory_csv(tmp_path / "trajectory.csv", skeleton)
+    fn = dynamics_functions(skeleton).inverse_dynamics.map(len(m.time))
+    tau = np.asarray(fn(m.q.T, m.qd.T, m.qdd.T, m.box_mass[None, :], m.f_contact.T, np.zeros((6, len(m.time))))).T
+    assert np.max(np.abs(tau[:, 3:] - m.tau[:, 3:])) < 1e-6 * max(1.0, np.abs(m.tau[:, 3:]).max()) + 1e-5
+
+
+def test_q_qd_qdd_agree_with_their_finite_differences(dense):
+    """Inside each phase, q and qd integrate qd and qdd (trapezoid rule, error ~ h^3 q''' / 12)."""
+    h = 1.0 / OUTPUT_RATE
+    for p in dense.phases:
+        sl = dense.phase_slice(p)
+        q, qd, qdd = dense.q[sl], dense.qd[sl], dense.qdd[sl]
+        dq = (q[1:] - q[:-1]) - 0.5 * h * (qd[1:] + qd[:-1])
+        dqd = (qd[1:] - qd[:-1]) - 0.5 * h * (qdd[1:] + qdd[:-1])
+        assert np.abs(dq[:-1]).max() < 1e-4, p  # rad (m) per 5 ms step
+        assert np.abs(dqd[:-1]).max() < 2e-2 * max(1.0, np.abs(qd).max()), p  # rad/s per step
+
+
+# The default walking numerics have two samples per knot interval; between them the root
+# residual stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at touch-down).
+# Six per knot interval keep it within 1 % (the slow test below; docs/findings/smooth_walking.md).
+DEFAULT_RESIDUAL_BW = 0.08
+
+
+def test_root_residual_between_samples_is_small_and_zero_at_the_samples(dense, delivery, skeleton):
+    worst = max_root_residual(dense)
+    assert worst <= DEFAULT_RESIDUAL_BW * _weight(skeleton), f"{worst:.1f} N"
+    lift = dense.phase_slice("lift")
+    assert np.abs(dense.tau[lift, :2]).max() <= 0.01 * _weight(skeleton)  # a lift is slow
+    for o, _, _, _ in delivery.parts:
+        assert np.abs(o.result.tau[:, :2]).max() < 1e-6
+
+
+@pytest.mark.slow
+def test_six_samples_per_knot_interval_keep_the_residual_within_one_percent(skeleton):
+    """The carrying step on the dense grid of docs/findings/smooth_walking.md, from the
+    automatic guess (through the two-samples-per-knot problem)."""
+    num = replace(CarrySettings().numerics, n_samples=61, checks_per_interval=1)
+    out = solve_carry(skeleton, CarrySettings(numerics=num), exclude_seeds=("carry__80N_1.2",))
+    m = evaluate_phase(out, np.linspace(0.0, out.result.duration, 1001))
+    assert max_root_residual(m) <= 0.01 * _weight(skeleton)
+
+
+def test_summary_reports_the_largest_root_residual(dense, delivery, skeleton):
+    info = summary(skeleton, "deliver", DeliverySettings().as_dict(), dense, delivery.summary())
+    assert info["max_root_residual_N"] == pytest.approx(max_root_residual(dense))
+    assert info["output_rate_Hz"] == pytest.approx(OUTPUT_RATE)
+    assert set(info["max_root_residual_N_per_phase"]) == set(dense.phases)
+
+
+def _end(o, dy, mirror, name, t):
+    return shift_motion(evaluate_phase(o, np.array([t]), name), dy, mirror, name)
+
+
+def test_phase_joins_are_c2_with_continuous_forces(delivery, skeleton):
+    """At every join q, qd, qdd (1e-6) and the contact forces (1 % of body weight) are
+    continuous; a foot touching down there (unloaded at the join) keeps its leg's own
+    accelerations (tasks/carry.py: LANDING_FOOT_COLUMNS)."""
+    parts = delivery.parts
+    for (a, dya, ma, na), (b, dyb, mb, nb) in zip(parts[:-1], parts[1:], strict=True):
+        end = _end(a, dya, ma, na, a.result.duration)
+        start = _end(b, dyb, mb, nb, 0.0)
+        where = f"{na} -> {nb}"
+        assert np.abs(end.q - start.q).max() < 1e-6, where
+        assert np.abs(end.qd - start.qd).max() < 1e-6, where
+        assert np.abs(end.f_contact - start.f_contact).max() < 0.01 * _weight(skeleton), where
+        fz = {"r": end.f_contact[0, 1:6:2].sum(), "l": end.f_contact[0, 7:12:2].sum()}
+        landing = [j for side, cols in LEG.items() if fz[side] < 1e-3 for j in cols]
+        smooth = [j for j in range(14) if j not in landing]
+        assert len(landing) <= 4, where
+        assert np.abs(end.qdd[0, smooth] - start.qdd[0, smooth]).max() < 1e-6, where
+        assert np.abs(end.tau[0, 3:6] - start.tau[0, 3:6]).max() < 1e-4, where  # spine, shoulder, elbow
+
+
+def test_contact_forces_are_continuous_at_touch_down_and_lift_off(skeleton):
+    """The carrying step's landing foot takes its load from zero, the trailing foot leaves
+    the floor at zero, and the vertical GRF changes by less than 5 % of the weight between
+    rows 5 ms apart."""
+    out = solve_carry(skeleton, CarrySettings())
+    r = out.result
+    f = r.f_contact
+    assert np.abs(f[0, 0:6]).max() < 1e-6  # the right heel strikes at s = 0 unloaded
+    assert np.abs(f[-1, 6:12]).max() < 1e-6  # the left lands at s = 1 unloaded
+    s = np.linspace(0.0, 1.0, len(f))
+    toe_off = np.argmin(np.abs(s - 0.2))
+    assert np.abs(f[toe_off, 6:12]).max() < 1e-6
+    m = evaluate_phase(out, np.arange(0.0, r.duration, 1.0 / OUTPUT_RATE))
+    fz = m.f_contact[:, 1::2].reshape(len(m.time), 2, 3).sum(axis=2)
+    assert np.abs(np.diff(fz, axis=0)).max() < 0.05 * _weight(skeleton)
