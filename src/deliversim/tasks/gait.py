@@ -13,7 +13,7 @@ toe; pivot: ball, toe) and are zero in swing. A point's force is continuous in t
 zero at the sample where its support begins or ends inside a phase (touch-down, heel-off,
 lift-off), so a landing foot loads from zero and a lifting one unloads to zero, as in
 people (contact_mask); at a phase's first and last samples the support continues into the
-neighbouring phase, whose forces join these (tasks/joins.py).
+neighbouring phase.
 """
 
 from __future__ import annotations

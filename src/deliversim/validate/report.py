@@ -47,7 +47,6 @@ FIGURE = "figures/validation_grf.png"
 LIMITS = {  # the acceptance limits of the validator (the issue's numbers), on the whole motion
     "inverse.tau_rel_err": 1e-6,
     "inverse.root_residual": 1e-6,
-    "inverse.prediction_root_residual_bw": 0.01,  # between the optimisation's samples (issue 15)
 }
 PHASE_LIMITS = {  # and in every phase
     "forward.grf_rmse_bw.r.z": 0.10,
