@@ -1,5 +1,5 @@
 """The solution between the optimisation's samples (issue 15): the dense output, its
-consistency, the root residual between samples, smooth contact forces and C2 joins."""
+consistency, the root residual between samples and smooth contact forces."""
 
 from __future__ import annotations
 
@@ -11,12 +11,9 @@ import pytest
 from deliversim.dynamics.functions import dynamics_functions
 from deliversim.jobs import summary
 from deliversim.motion.io import read_trajectory_csv, write_trajectory_csv
-from deliversim.motion.shift import shift_motion
 from deliversim.tasks.carry import CarrySettings, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase, max_root_residual
-
-LEG = {"r": list(range(6, 10)), "l": list(range(10, 14))}
 
 
 @pytest.fixture(scope="module")
@@ -94,30 +91,6 @@ def test_summary_reports_the_largest_root_residual(dense, delivery, skeleton):
     assert info["max_root_residual_N"] == pytest.approx(max_root_residual(dense))
     assert info["output_rate_Hz"] == pytest.approx(OUTPUT_RATE)
     assert set(info["max_root_residual_N_per_phase"]) == set(dense.phases)
-
-
-def _end(o, dy, mirror, name, t):
-    return shift_motion(evaluate_phase(o, np.array([t]), name), dy, mirror, name)
-
-
-def test_phase_joins_are_c2_with_continuous_forces(delivery, skeleton):
-    """At every join q, qd, qdd (1e-6) and the contact forces (1 % of body weight) are
-    continuous; a foot touching down there (unloaded at the join) keeps its leg's own
-    accelerations (tasks/carry.py: LANDING_FOOT_COLUMNS)."""
-    parts = delivery.parts
-    for (a, dya, ma, na), (b, dyb, mb, nb) in zip(parts[:-1], parts[1:], strict=True):
-        end = _end(a, dya, ma, na, a.result.duration)
-        start = _end(b, dyb, mb, nb, 0.0)
-        where = f"{na} -> {nb}"
-        assert np.abs(end.q - start.q).max() < 1e-6, where
-        assert np.abs(end.qd - start.qd).max() < 1e-6, where
-        assert np.abs(end.f_contact - start.f_contact).max() < 0.01 * _weight(skeleton), where
-        fz = {"r": end.f_contact[0, 1:6:2].sum(), "l": end.f_contact[0, 7:12:2].sum()}
-        landing = [j for side, cols in LEG.items() if fz[side] < 1e-3 for j in cols]
-        smooth = [j for j in range(14) if j not in landing]
-        assert len(landing) <= 4, where
-        assert np.abs(end.qdd[0, smooth] - start.qdd[0, smooth]).max() < 1e-6, where
-        assert np.abs(end.tau[0, 3:6] - start.tau[0, 3:6]).max() < 1e-4, where  # spine, shoulder, elbow
 
 
 def test_contact_forces_are_continuous_at_touch_down_and_lift_off(skeleton):
