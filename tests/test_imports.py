@@ -115,11 +115,21 @@ def test_no_import_cycle_in_the_package():
     assert find_cycle(import_graph()) is None
 
 
+# Scripts run in their own process by path, never imported through the package: OpenSim's
+# bundled CasADi cannot load into a process that imported the casadi package (osim_id).
+STANDALONE_SCRIPTS = {"deliversim.interop._osim_run"}
+
+
 def test_every_module_imports_alone_in_a_fresh_interpreter():
     def run(name: str) -> tuple[str, int, str]:
-        p = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True, text=True)
+        code = f"import {name}"
+        if name in STANDALONE_SCRIPTS:  # loaded as it runs: by path, outside the package (python -P)
+            code = ("import importlib.util as u; s = u.spec_from_file_location('m', " + repr(str(modules[name]))
+                    + "); s.loader.exec_module(u.module_from_spec(s))")
+        p = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True)
         return name, p.returncode, p.stderr.strip().splitlines()[-1:]
 
+    modules = module_names()
     with ThreadPoolExecutor(2) as pool:
-        failed = [r for r in pool.map(run, sorted(module_names())) if r[1] != 0]
+        failed = [r for r in pool.map(run, sorted(modules)) if r[1] != 0]
     assert failed == []

@@ -22,8 +22,9 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import BPoly
 
-from deliversim.interop.opensim import read_mot, write_coordinates_mot
+from deliversim.interop.opensim import write_coordinates_mot
 from deliversim.interop.osim_model import write_osim
+from deliversim.interop.storage import read_mot
 from deliversim.model.skeleton import DOF_NAMES, ROOT_DOFS
 from deliversim.motion.motion import Motion
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from deliversim.dynamics.functions import CONTACT_KEYS
+from deliversim.interop.storage import write_mot
 from deliversim.model.mjcf import load_model
 from deliversim.motion.motion import Motion
 
@@ -150,8 +151,6 @@ def contact_loads_xml(motion: Motion, datafile: str) -> str:
 
 def write_osim(out_dir: str | Path, motion: Motion) -> dict[str, Path]:
     """Write model.osim, contact_loads.mot and external_loads_contacts.xml into out_dir."""
-    from deliversim.interop.opensim import write_mot
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     model = out / "model.osim"
