@@ -1,46 +1,11 @@
 """OpenSim files of a Motion: coordinates (.mot), ground reaction forces (external-loads
-.mot) and the ExternalLoads XML that applies them.
+.mot) and the ExternalLoads XML that applies them (Storage format: ``interop.storage``).
 
-File format (OpenSim Storage, as OpenSim writes it): header lines ``<name>``,
-``version=1``, ``nRows=N``, ``nColumns=M``, ``inDegrees=yes|no``, free comment lines,
-``endheader``; then one tab-separated row of column labels, ``time`` first, and N rows of
-numbers.
-
-Coordinates (``motion.mot``, inDegrees=yes): rotations in degrees, the pelvis translations
-global_y, global_z in m (OpenSim keeps translations in m also when inDegrees=yes). Columns
-are our DOF names by default; ``names='opensim'`` writes the names of OpenSim's gait2392
-(legs, pelvis) and of the Rajagopal (2016) full-body model (lumbar, arms) instead:
-
-    deliversim    OpenSim            value
-    global_y      pelvis_tx          global_y (m, forward)
-    global_z      pelvis_ty          global_z + standing pelvis height (thigh + shank,
-                                     0.778 m: the pelvis height above the floor, m)
-    global_rot    pelvis_tilt        -global_rot (deg; OpenSim: negative = anterior tilt)
-    spine         lumbar_extension   -spine
-    shoulder      arm_flex_r, _l     -shoulder (the one arm stands for both)
-    elbow         elbow_flex_r, _l   -elbow
-    hip_r         hip_flexion_r      -hip_r
-    knee_r        knee_angle_r       -knee_r (OpenSim: flexion negative)
-    ankle_r       ankle_angle_r      -ankle_r (OpenSim: dorsiflexion positive)
-    mtp_r         mtp_angle_r        -mtp_r (OpenSim: toes up positive)
-    (left leg alike)
-
-Every rotation changes sign because our joint axes point to the body's left (-x in the
-y-forward, z-up frame) while OpenSim's sagittal axes point to its right (+z). The angle
-zeros agree (upright standing, feet flat, arm hanging); the segment geometry is ours, not
-gait2392's, so the file drives an OpenSim model kinematically but not dimension for dimension.
-
-Ground reaction forces (``grf.mot``, inDegrees=no), in OpenSim's ground frame: x forward,
-y up, z to the right. Ours is y forward, z up, so OpenSim (x, y, z) = (our y, our z, 0).
-Per foot (prefix ``r_`` / ``l_``): ``ground_force_vx, _vy, _vz`` (N), the application point
-``ground_force_px, _py, _pz`` (m: the centre of pressure, on the floor, z = 0: the model is
-sagittal) and ``ground_torque_x, _y, _z`` (N m, about that point, in ground axes). The
-torque is the moment of the per-point contact forces about the CoP, so force, point and
-torque together reproduce the predicted contact wrench exactly (only ground_torque_z can
-be non-zero: minus the sum of height times fore-aft force over points above the floor).
-Where a foot carries less than ``MIN_FORCE`` N (off the ground), its force and torque are 0
-and its point stays at the last centre of pressure (the next one before its first
-contact; the ball of the foot if it never touches).
+motion.mot: the 14 coordinates (deg; global_y, global_z in m), our DOF names or, with
+names='opensim', gait2392 / Rajagopal names, signs and offsets (``OPENSIM_COORDINATES``).
+grf.mot: per foot, force (N), centre of pressure (m) and free torque (N m) in OpenSim's
+ground frame (x forward, y up, z right). Conventions, the name table and the round trip
+through OpenSim's InverseDynamicsTool: docs/findings/opensim.md.
 """
 
 from __future__ import annotations

@@ -1,28 +1,9 @@
-"""Forward replay: the MuJoCo twin with contacts, driven by the predicted torques plus a
-time-varying LQR (``deliversim.validate.lqr``) that balances the unactuated root.
-
-Control (the 11 motors only; the global DOFs are never actuated), at every 1 ms step k:
-
-    tau = tau_pred(t) + s K(t) (x_ref(t) - x),   x = [q, qd] (28,)
-
-with K from the LQR grid interval holding t and s the feedback scale (1: the replay,
-0: open loop). The control limits are switched off so a clamp cannot silently change the
-replay; torques beyond the model's ctrlrange are reported instead.
-
-Integrator: MuJoCo's ``discrete`` at the MJCF's 1 ms; the gains are computed with the
-same model, so the linearisation is that of the simulated step.
-
-References: x_ref is the prediction lowered by the contact offset (see lqr): q_ref, qd_ref
-are cubic Hermite interpolants of the samples (q with qd, qd with qdd); tau_pred and the
-predicted GRF are linear; box_mass is held from the last sample.
-
-Start: the twin is first held at the first reference sample (frozen, qd = 0, torques
-tau_pred(t0), the first gain) for SETTLE_S; the replay then starts from that settled state
-with the predicted qd (the offset from the lowered q0 is reported).
-
-Fallen: pelvis or head height more than FALL_HEIGHT_M from the prediction, or trunk pitch
-(global_rot + spine) more than FALL_PITCH_RAD from it. Only the foot spheres collide
-with the floor, so a fallen body sinks through it: heights are the test.
+"""Forward replay: the MuJoCo twin with contacts (1 ms steps, ``discrete`` integrator) driven
+by tau = tau_pred(t) + s K(t) (x_ref(t) - x) on the 11 motors, x = [q, qd] (28,), K (11, 28)
+from ``validate.lqr``, s the feedback scale (1: the replay, 0: open loop); ctrl limits off
+(excess reported). Records per 1 ms step: state, torques (N m), floor force per foot (N),
+CoP (m), pelvis/head height (m), trunk pitch (rad). Settle, references, fall test and
+speed: docs/findings/lqr_replay.md.
 """
 
 from __future__ import annotations
