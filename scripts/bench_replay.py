@@ -6,12 +6,13 @@ The motion is a run folder's trajectory.csv, or else the standing arm-raise fixt
 --duration seconds. Reported (wall seconds; best of --repeat, median in brackets):
   - twin build: compiling the MJCF of the skeleton (first call, then warm);
   - inverse replay on a built twin: mj_inverse with the predicted loads at every sample;
-  - LQR gains (lqr_gains): linearisation (mjd_transitionFD at every sample) and the
-    Riccati pass, apart;
-  - forward replay with the LQR and open loop (1 ms steps, contacts on): the stepping loop
-    alone, per step, and the replay speed as a multiple of real time counting gains +
-    loop (motion seconds per wall second; over the part simulated, which ends early when
-    MuJoCo reports a diverged state), and the whole call (interpolation, settle, loop);
+  - gains (lqr_gains): linearisation (mjd_transitionFD at every sample) and the Riccati
+    pass, apart;
+  - simulation, with the LQR and open loop (1 ms steps, contacts on): the whole
+    forward_replay call (interpolation, settle, stepping loop, per-foot loads) and the loop
+    alone, per step; the replay speed as a multiple of real time counting gains + the whole
+    call (motion seconds per wall second), over the part simulated (which ends early when
+    MuJoCo reports a diverged state) and, at the same cost per step, over the whole motion;
   - validate_motion: gains, both replays, the feedback-scale bisection, all metrics.
 """
 
@@ -70,10 +71,10 @@ def main() -> None:
     gains = []
     ts = _times(lambda: gains.append(lqr_gains(m, ids, motion)), args.repeat)
     lin, ric = [g.linearise_s for g in gains], [g.riccati_s for g in gains]
-    print(f"LQR gains              {_fmt(ts)}: linearise {_fmt(lin)} ({len(motion.time)} samples), Riccati "
+    print(f"gains (lqr_gains)      {_fmt(ts)}: linearise {_fmt(lin)} ({len(motion.time)} samples), Riccati "
           f"{_fmt(ric)} ({len(gains[0].time)} grid steps of {lqr.LQR_STEP_S * 1e3:g} ms)")
     g_best = min(ts)
-    for label, kw in (("forward, LQR", {}), ("forward, open loop", {"feedback": 0.0})):
+    for label, kw in (("simulation, LQR", {}), ("simulation, open loop", {"feedback": 0.0})):
         runs = []
 
         def once(kw=kw, runs=runs):
@@ -83,11 +84,15 @@ def main() -> None:
         loop = [r.wall_s for r in runs]
         sim = runs[0].end_time - motion.time[0]
         steps = len(runs[0].time)
-        fell = "" if runs[0].upright else f" (fell at {runs[0].fall_time:.3f} s)"
-        fell += "; diverged, stopped" if runs[0].diverged else ""
-        print(f"{label:<22} loop {_fmt(loop)} for {sim:.3g} s simulated ({1e6 * min(loop) / steps:.1f} us a step) = "
-              f"{sim / min(loop):.1f} x real time, {sim / (min(loop) + g_best):.1f} x with the gains; whole call "
-              f"{_fmt(walls)}{fell}")
+        per_step = min(walls) / steps
+        fell = "" if runs[0].upright else f"; fell at {runs[0].fall_time:.3f} s"
+        fell += ", diverged, stopped" if runs[0].diverged else ""
+        print(f"{label:<22} whole call {_fmt(walls)} (loop {_fmt(loop)}) for {sim:.3g} s simulated, "
+              f"{1e6 * per_step:.1f} us a 1 ms step (loop {1e6 * min(loop) / steps:.1f}){fell}")
+        full = per_step * round(motion.duration / m.opt.timestep)
+        print(f"{'':<22} gains + simulation: {g_best + min(walls):.4g} s = {sim / (g_best + min(walls)):.1f} x real "
+              f"time over the {sim:.3g} s simulated; the whole {motion.duration:.3g} s at this step cost: "
+              f"{g_best + full:.4g} s = {motion.duration / (g_best + full):.1f} x")
     ts = _times(lambda: validate_motion(motion), max(1, args.repeat // 2))
     print(f"validate_motion        {_fmt(ts)} (inverse, gains, LQR and open-loop replays, bisection, metrics)")
 

@@ -56,6 +56,7 @@ PITCH_RAD = 0.05  # rad (about 3 deg), tolerated trunk pitch error
 JOINT_RAD = 0.2  # rad (m for global_y, global_z), tolerated coordinate error
 RATE_RADPS = 2.0  # rad/s (m/s), tolerated velocity error
 OFFSET_BRACKET_M = (-0.02, 0.02)  # m, search interval of the contact offset
+LINEARISE_STRIDE = 2  # linearise every stride-th sample (and the last), linear in time between (findings)
 TORQUE_FRACTION = 1.0  # tolerated feedback torque as a fraction of each motor's limit (R)
 
 
@@ -160,51 +161,92 @@ def _cost(m, d, ids, loaded: np.ndarray, nv: int) -> np.ndarray:
 
 
 def _hold(A: np.ndarray, B: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A^n and (I + A + .. + A^(n-1)) B: n steps with the control held."""
-    An, S = np.eye(len(A)), np.zeros_like(B)
-    for _ in range(n):
-        S = S + An @ B
+    """A^n and (I + A + .. + A^(n-1)) B: n steps with the control held (batched: A (..., nx, nx))."""
+    An, S, AkB = A, B.copy(), B
+    for _ in range(n - 1):
+        AkB = A @ AkB
+        S += AkB
         An = A @ An
-    return An, S
+    return (An if n > 1 else A.copy()), S
 
 
-def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float):
-    """Per sample: A_h (N, 28, 28), B_h (N, 28, 11), Q (N, 28, 28), contact agreement (N, 6)."""
+def linearised_samples(n: int, stride: int | None = None) -> np.ndarray:
+    """Indices (L,) of the samples linearised: every stride-th of n (LINEARISE_STRIDE), and the last."""
+    stride = LINEARISE_STRIDE if stride is None else stride
+    return np.unique(np.r_[np.arange(0, n, stride), n - 1])
+
+
+def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float, stride: int | None = None):
+    """Per sample: A_h (N, 28, 28), B_h (N, 28, 11), Q (N, 28, 28) (at the samples of
+    ``linearised_samples``, linear in time between them), contact agreement (N, 6)."""
     n_hold = max(1, int(round(LQR_STEP_S / m.opt.timestep)))
     nv, nu = m.nv, m.nu
     d = mujoco.MjData(m)
     loaded = contact_set(motion)
     N = len(motion.time)
-    As, Bs, Qs = np.empty((N, 2 * nv, 2 * nv)), np.empty((N, 2 * nv, nu)), np.empty((N, 2 * nv, 2 * nv))
-    A, B = np.zeros((2 * nv, 2 * nv)), np.zeros((2 * nv, nu))
-    agree = []
+    li = linearised_samples(N, stride)
+    lin, L = set(li.tolist()), len(li)
+    As, Bs, Qs = np.empty((L, 2 * nv, 2 * nv)), np.empty((L, 2 * nv, nu)), np.empty((L, 2 * nv, 2 * nv))
+    agree = np.empty((N, len(ids.contact_geom)), dtype=bool)
+    q, qd, tau = motion.q.copy(), motion.qd, motion.tau[:, 3:]
+    q[:, 1] -= offset  # reference_state
+    j = 0
     for i in range(N):
         set_box_mass(m, ids, motion.box_mass[i])
-        d.qpos[:], d.qvel[:] = reference_state(motion, i, offset)
-        d.ctrl[:] = motion.tau[i, 3:]
+        d.qpos[:], d.qvel[:], d.ctrl[:] = q[i], qd[i], tau[i]
         mujoco.mj_forward(m, d)
-        touching = np.isin(ids.contact_geom, [d.contact[c].geom for c in range(d.ncon)])
-        agree.append(touching == loaded[i])
-        mujoco.mjd_transitionFD(m, d, FD_EPS, False, A, B, None, None)
-        As[i], Bs[i] = _hold(A, B, n_hold)
-        Qs[i] = _cost(m, d, ids, loaded[i], nv)
-    return As, Bs, Qs, np.array(agree)
+        agree[i] = np.isin(ids.contact_geom, d.contact.geom[:d.ncon]) == loaded[i]
+        if i in lin:
+            mujoco.mjd_transitionFD(m, d, FD_EPS, False, As[j], Bs[j], None, None)
+            Qs[j] = _cost(m, d, ids, loaded[i], nv)
+            j += 1
+    As, Bs = _hold(As, Bs, n_hold)
+    t = motion.time
+    return _interpolate(As, li, t), _interpolate(Bs, li, t), _interpolate(Qs, li, t), agree
+
+
+def _interpolate(X: np.ndarray, li: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """X (L, ...) at the samples li (L,) -> (N, ...) at every sample of t (N,), linear in time."""
+    if len(li) == len(t):
+        return X
+    k = np.clip(np.searchsorted(t[li], t, side="right"), 1, len(li) - 1)  # t[li[k-1]] <= t < t[li[k]]
+    w = ((t - t[li[k - 1]]) / (t[li[k]] - t[li[k - 1]]))[:, None, None]
+    return (1.0 - w) * X[k - 1] + w * X[k]
 
 
 def riccati(As, Bs, Qs, R, idx: np.ndarray) -> np.ndarray:
-    """Finite-horizon discrete Riccati on the grid: (G, nu, nx) gains, grid g using sample idx[g]."""
-    G = len(idx)
-    K = np.empty((G, Bs.shape[2], Bs.shape[1]))
+    """Finite-horizon discrete Riccati on the grid: (G, nu, nx) gains, grid g using sample idx[g].
+
+    P <- Q + A' P A - F' K with F = B' P A, K = (R + B' P B)^-1 F (Cholesky: R + B' P B is
+    positive definite); preallocated arrays, since the cost is in the per-call overhead.
+    """
+    G, nx, nu = len(idx), Bs.shape[1], Bs.shape[2]
+    K = np.empty((G, nu, nx))
     try:  # terminal cost: the stationary cost-to-go of the last sample (the body keeps standing)
         P = scipy.linalg.solve_discrete_are(As[idx[-1]], Bs[idx[-1]], Qs[idx[-1]], R)
     except (np.linalg.LinAlgError, ValueError):
         P = Qs[idx[-1]].copy()
-    for g in range(G - 1, -1, -1):
-        A, B = As[idx[g]], Bs[idx[g]]
-        BP = B.T @ P
-        K[g] = np.linalg.solve(R + BP @ B, BP @ A)
-        P = Qs[idx[g]] + A.T @ P @ (A - B @ K[g])
-        P = 0.5 * (P + P.T)
+    BT, AT = Bs.transpose(0, 2, 1).copy(), As.transpose(0, 2, 1).copy()
+    BP, S, F, PA, P_new, FK = (np.empty((nu, nx)), np.empty((nu, nu)), np.empty((nu, nx)), np.empty((nx, nx)),
+                               np.empty((nx, nx)), np.empty((nx, nx)))
+    mm, posv = np.matmul, scipy.linalg.lapack.dposv
+    for g, i in zip(range(G - 1, -1, -1), idx[::-1].tolist(), strict=True):
+        A = As[i]
+        mm(BT[i], P, out=BP)
+        mm(BP, Bs[i], out=S)
+        S += R
+        mm(BP, A, out=F)
+        _, Kg, info = posv(S, F)
+        if info != 0:
+            Kg = np.linalg.solve(S, F)
+        K[g] = Kg
+        mm(P, A, out=PA)
+        mm(AT[i], PA, out=P_new)
+        mm(F.T, Kg, out=FK)
+        P_new -= FK
+        P_new += Qs[i]
+        P = P_new + P_new.T
+        P *= 0.5
     return K
 
 

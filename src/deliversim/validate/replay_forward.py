@@ -202,31 +202,34 @@ def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) ->
     h_ref, p_ref = ref["height"], ref["pitch"]
     check = max(1, int(round(0.01 / dt)))
     n, diverged = steps, False
-    step, rne, dot = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot
+    step, rne, dot, sub = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot, np.subtract
     biasprm, g_now = m.actuator_biasprm, -1
-    g_list, K_list, bias_list = g_idx.tolist(), list(K_off), list(bias)  # plain ints and views: cheaper per step
-    com_root = subtree_com[root]
     t_wall = _time.perf_counter()
-    for k in range(steps):
-        x = x_rec[k]
+    # Plain ints and row views, made before the loop: indexing an array per step costs more.
+    g_list, K_list, bias_list = g_idx.tolist(), list(K_off), list(bias)
+    rows = zip(range(steps), g_list, list(c), list(x_rec), list(tau_rec), list(site_rec), list(cf_rec), list(c_rec),
+               strict=True)
+    fb = np.empty(m.nu)
+    com_root = subtree_com[root]
+    for k, g, c_k, x, tau_k, site_k, cf_k, com_k in rows:
         x[:nv] = qpos
         x[nv:] = qvel
-        if k in box_changes:
-            set_box_mass(m, ids, ref["box"][k])
-        g = g_list[k]
         if g != g_now:
             biasprm[:, :3] = bias_list[g]
+            K_g = K_list[g]
             g_now = g
-        d_ctrl[:] = c[k] - dot(K_list[g], x)
+        if k in box_changes:
+            set_box_mass(m, ids, ref["box"][k])
+        sub(c_k, dot(K_g, x, out=fb), out=d_ctrl)
         step(m, d)  # what is read below belongs to step k's state
         if d.time < (k + 0.5) * dt:  # MuJoCo reset an unstable state (time back to 0)
             n, diverged = k, True
             break
         rne(m, d)
-        tau_rec[k] = act_force
-        site_rec[k] = site_xpos
-        cf_rec[k] = cfrc_ext
-        c_rec[k] = com_root
+        tau_k[:] = act_force
+        site_k[:] = site_xpos
+        cf_k[:] = cfrc_ext
+        com_k[:] = com_root
         if stop_when_fallen and k % check == 0 and _fallen(site_rec[k:k + 1], x_rec[k:k + 1], h_ref[k:k + 1],
                                                             p_ref[k:k + 1], ids).any():
             n = k + 1
