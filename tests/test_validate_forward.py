@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, load_skeleton
 from deliversim.motion.fixtures import arm_raise
 from deliversim.validate import lqr
@@ -127,29 +128,45 @@ def test_cop_and_grf_from_cfrc_ext_equal_mj_contact_force(replay, skel):
     np.testing.assert_allclose(cop[0], num / den, atol=1e-5)  # contact points sit 0.2 mm below z = 0
 
 
+def _rms(x, axis=None):
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
 def test_one_millisecond_is_converged(motion, replay):
-    fine = rf.forward_replay(motion, timestep=0.00025)  # gains of the 0.25 ms model
+    """The 1 ms replay against one at 0.25 ms (with the gains of the 0.25 ms model): the same
+    floor forces, and the same tracking of every joint but the toes. The prediction leaves
+    the toes touching but unloaded, a marginal contact: MuJoCo lifts the light toes off by
+    a fraction of a millimetre (1 ms) to 3 mm (0.25 ms), so their angle (0.3 against 1.1 deg
+    RMS) depends on the step while no force does (the GRF assertions below)."""
+    fine = rf.forward_replay(motion, timestep=0.00025)
     bw = _bw(motion.skeleton)
     a = forward_metrics(replay, None, motion, 0.0, 1.0)
     b = forward_metrics(fine, None, motion, 0.0, 1.0)
     for side in ("r", "l"):
         for axis in ("y", "z"):
-            assert abs(a["grf_rmse_bw"][side][axis] - b["grf_rmse_bw"][side][axis]) < 2e-3  # both < 0.2 % BW
-    # The LQR is designed on each step's own discrete model: sub-degree tracking differs
-    # (0.18 against 0.59 deg), the forces do not.
-    assert a["tracking_rmse_deg"] < 1.0 and b["tracking_rmse_deg"] < 1.0
+            assert abs(a["grf_rmse_bw"][side][axis] - b["grf_rmse_bw"][side][axis]) < 1e-3
     assert np.abs(replay.grf[::4] - fine.grf[::16][: len(replay.grf[::4])]).max() < 0.01 * bw
+    toes = [k for k, key in enumerate(CONTACT_KEYS) if key[1] == "toe"]
+    assert (motion.f_contact[:, 1::2][:, toes] < 0.01 * bw).all()  # the toes carry nothing
+    body = [n for n in a["tracking_rmse_deg_per_joint"] if not n.startswith("mtp")]
+    track = [_rms([m["tracking_rmse_deg_per_joint"][n] for n in body]) for m in (a, b)]
+    assert abs(track[0] - track[1]) < 0.01  # 0.061 against 0.064 deg
 
 
-def test_checker_flags_scaled_torques(motion, metrics):
-    """With 80 % of the torques the feedback must supply the missing fifth: its share of the total
-    torque jumps to about 0.2 (the LQR is stiff enough that the joints barely lag)."""
+def test_checker_flags_scaled_torques(motion, replay, metrics):
+    """With 80 % of the torques the feedback must supply the missing fifth: its share of the
+    total torque jumps to about 0.2, and the motors apply the full torque of the unscaled
+    replay (to 2.2 % RMS) along the same motion (0.15 deg RMS): the stiff LQR carries the
+    deficit with little lag, so the share, not the tracking, flags it."""
     tau = motion.tau.copy()
     tau[:, 3:] *= 0.8
     bad = dataclasses.replace(motion, tau=tau)
-    m = forward_metrics(rf.forward_replay(bad), None, bad, 0.0, bad.duration)
+    fw = rf.forward_replay(bad)
+    m = forward_metrics(fw, None, bad, 0.0, bad.duration)
     assert m["feedback_share"] == pytest.approx(0.2, abs=0.03)
     assert m["feedback_share"] > 4 * metrics["feedback_share"]
+    assert _rms(fw.tau - replay.tau) < 0.03 * _rms(replay.tau)
+    assert np.degrees(_rms(fw.q[:, 3:] - replay.q[:, 3:])) < 0.2
 
 
 def test_checker_flags_wrong_box_mass(motion):
