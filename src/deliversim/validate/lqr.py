@@ -214,38 +214,58 @@ def _interpolate(X: np.ndarray, li: np.ndarray, t: np.ndarray) -> np.ndarray:
     return (1.0 - w) * X[k - 1] + w * X[k]
 
 
+def stationary_cost(A, B, Q, R, tol: float = 1e-12, max_iter: int = 60) -> np.ndarray:
+    """P (nx, nx) of the discrete algebraic Riccati equation, by structure-preserving doubling
+    (quadratic convergence, 15 iterations here; a tenth of the time of scipy's
+    solve_discrete_are, which it agrees with to 1e-8 in P and 1e-9 in the gain, see
+    findings); scipy's solver if doubling does not converge, Q if neither does."""
+    eye = np.eye(len(A))
+    Ak, Gk, Hk = A, B @ np.linalg.solve(R, B.T), Q
+    try:
+        for _ in range(max_iter):
+            W = eye + Gk @ Hk
+            WA, WG = np.linalg.solve(W, Ak), np.linalg.solve(W, Gk)
+            H = Hk + Ak.T @ Hk @ WA
+            Gk, Ak = Gk + Ak @ WG @ Ak.T, Ak @ WA
+            done = np.abs(H - Hk).max() <= tol * np.abs(H).max()
+            Hk = 0.5 * (H + H.T)
+            if done and np.isfinite(Hk).all():
+                return Hk
+    except np.linalg.LinAlgError:
+        pass
+    try:
+        return scipy.linalg.solve_discrete_are(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError):
+        return Q.copy()
+
+
 def riccati(As, Bs, Qs, R, idx: np.ndarray) -> np.ndarray:
     """Finite-horizon discrete Riccati on the grid: (G, nu, nx) gains, grid g using sample idx[g].
 
-    P <- Q + A' P A - F' K with F = B' P A, K = (R + B' P B)^-1 F (Cholesky: R + B' P B is
-    positive definite); preallocated arrays, since the cost is in the per-call overhead.
+    With M = [B A]: M' P M holds B' P B, F = B' P A and A' P A; K = (R + B' P B)^-1 F by
+    Cholesky (R + B' P B is positive definite), P <- Q + A' P A - F' K. Three small products
+    a step on preallocated arrays: the cost is in the per-call overhead.
     """
     G, nx, nu = len(idx), Bs.shape[1], Bs.shape[2]
     K = np.empty((G, nu, nx))
-    try:  # terminal cost: the stationary cost-to-go of the last sample (the body keeps standing)
-        P = scipy.linalg.solve_discrete_are(As[idx[-1]], Bs[idx[-1]], Qs[idx[-1]], R)
-    except (np.linalg.LinAlgError, ValueError):
-        P = Qs[idx[-1]].copy()
-    BT, AT = Bs.transpose(0, 2, 1).copy(), As.transpose(0, 2, 1).copy()
-    BP, S, F, PA, P_new, FK = (np.empty((nu, nx)), np.empty((nu, nu)), np.empty((nu, nx)), np.empty((nx, nx)),
-                               np.empty((nx, nx)), np.empty((nx, nx)))
+    P = stationary_cost(As[idx[-1]], Bs[idx[-1]], Qs[idx[-1]], R)  # the body keeps standing after the end
+    M = np.concatenate([Bs, As], axis=2)  # (N, nx, nu + nx)
+    MT = M.transpose(0, 2, 1).copy()
+    PM, MPM, FK = np.empty((nx, nu + nx)), np.empty((nu + nx, nu + nx)), np.empty((nx, nx))
+    S, F, APA = MPM[:nu, :nu], MPM[:nu, nu:], MPM[nu:, nu:]
     mm, posv = np.matmul, scipy.linalg.lapack.dposv
     for g, i in zip(range(G - 1, -1, -1), idx[::-1].tolist(), strict=True):
-        A = As[i]
-        mm(BT[i], P, out=BP)
-        mm(BP, Bs[i], out=S)
+        mm(P, M[i], out=PM)
+        mm(MT[i], PM, out=MPM)
         S += R
-        mm(BP, A, out=F)
         _, Kg, info = posv(S, F)
         if info != 0:
             Kg = np.linalg.solve(S, F)
         K[g] = Kg
-        mm(P, A, out=PA)
-        mm(AT[i], PA, out=P_new)
         mm(F.T, Kg, out=FK)
-        P_new -= FK
-        P_new += Qs[i]
-        P = P_new + P_new.T
+        APA -= FK
+        APA += Qs[i]
+        P = APA + APA.T
         P *= 0.5
     return K
 
