@@ -7,21 +7,18 @@ Reference: the prediction lowered by the contact offset (``penetration_offset``)
 depth by which MuJoCo's soft foot spheres must sink so that its inverse dynamics carries
 the first (static) sample with no root force, as MuJoCo's LQR tutorial does for a humanoid.
 
-Linearisation: ``mujoco.mjd_transitionFD`` (forward differences) at every sample of the
-prediction, at the reference state and the predicted torque: the contact set is the one
-MuJoCo finds at the reference's own state (the lowered prediction), so the contact
-switches happen at the reference's times, not the simulation's. ``linearise`` checks it
-against the prediction's loaded points (above LOADED_FRACTION of body weight) and returns
-the share that agrees. (Switching the touching-but-unloaded spheres out of collision for
-the linearisation, tried first, gave gains that made the simulated toes unstable.)
+Linearisation: ``mujoco.mjd_transitionFD`` (forward differences) at every
+LINEARISE_STRIDE-th sample of the prediction (and the last), at the reference state and
+the predicted torque, linear in time between them; the contact set is MuJoCo's at the
+reference's own state, checked at every sample against the prediction's loaded points
+(``linearise`` returns the agreement).
 
-Grid: the 1 ms step of the simulation is too fine to linearise at (0.55 ms per call), so
-the gains live on a LQR_STEP_S grid: A_h = A^n, B_h = (I + A + .. + A^(n-1)) B with
-n = LQR_STEP_S / timestep (the 1 ms model with the torque held for n steps), A and B from
-the sample nearest each grid time. The feedback itself is applied at every 1 ms step with
-the gain of the grid interval; each motor's gains on its own joint go into its affine bias,
-which MuJoCo's discrete integrator treats implicitly (the toes are light: explicit, their
-velocity gain is unstable at 1 ms).
+Grid: gains on a LQR_STEP_S grid: A_h = A^n, B_h = (I + A + .. + A^(n-1)) B with
+n = LQR_STEP_S / timestep (the torque held for n steps), from the sample nearest each grid
+time; finite-horizon Riccati backwards, terminal cost the stationary cost-to-go of the last
+sample (``stationary_cost``). The feedback is applied at every step with the gain of the
+grid interval; each motor's gains on its own joint go into its affine bias, which MuJoCo's
+discrete integrator treats implicitly.
 
 Cost (Bryson's rule: each term divided by the square of its tolerated size; finite horizon,
 terminal cost the stationary (infinite-horizon) cost-to-go at the last sample, so the gains
