@@ -7,6 +7,7 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
+import scipy.linalg
 
 from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, load_skeleton
@@ -86,6 +87,23 @@ def test_lqr_gains_balance_the_linearised_stance(motion, replay):
     assert np.abs(np.linalg.eigvals(A[0] - B[0] @ g.K[0])).max() < 1.0
     assert np.abs(g.K[0][:, :3]).max() > 0  # the root state feeds the motors
     assert agree.shape == (len(motion.time), 6)
+
+
+def test_doubling_solves_the_stationary_riccati_equation_and_samples_interpolate(motion, replay):
+    """The terminal cost by doubling is scipy's DARE solution; the linearisation at every
+    second sample is exact there and linear in time between."""
+    m, ids = rf.twin_for_replay(motion)
+    A, B, Q, _ = lqr.linearise(m, ids, motion, replay.gains.offset_m)
+    R = np.diag(np.abs(m.actuator_ctrlrange).max(axis=1) ** -2.0)
+    P = lqr.stationary_cost(A[-1], B[-1], Q[-1], R)
+    P_scipy = scipy.linalg.solve_discrete_are(A[-1], B[-1], Q[-1], R)
+    assert np.abs(P - P_scipy).max() < 1e-7 * np.abs(P_scipy).max()
+    li = lqr.linearised_samples(len(motion.time))
+    assert len(li) < len(motion.time) and li[-1] == len(motion.time) - 1
+    A1, _, _, _ = lqr.linearise(m, ids, motion, replay.gains.offset_m, stride=1)
+    np.testing.assert_allclose(A[li], A1[li], rtol=0, atol=1e-12)
+    mid = li[1] - 1  # halfway between two linearised samples (the fixture's time steps are even)
+    np.testing.assert_allclose(A[mid], 0.5 * (A1[li[0]] + A1[li[1]]), rtol=0, atol=1e-12)
 
 
 def test_contact_offset_carries_the_first_sample(motion, skel):
