@@ -1,46 +1,11 @@
 """OpenSim files of a Motion: coordinates (.mot), ground reaction forces (external-loads
-.mot) and the ExternalLoads XML that applies them.
+.mot) and the ExternalLoads XML that applies them (Storage format: ``interop.storage``).
 
-File format (OpenSim Storage, as OpenSim writes it): header lines ``<name>``,
-``version=1``, ``nRows=N``, ``nColumns=M``, ``inDegrees=yes|no``, free comment lines,
-``endheader``; then one tab-separated row of column labels, ``time`` first, and N rows of
-numbers.
-
-Coordinates (``motion.mot``, inDegrees=yes): rotations in degrees, the pelvis translations
-global_y, global_z in m (OpenSim keeps translations in m also when inDegrees=yes). Columns
-are our DOF names by default; ``names='opensim'`` writes the names of OpenSim's gait2392
-(legs, pelvis) and of the Rajagopal (2016) full-body model (lumbar, arms) instead:
-
-    deliversim    OpenSim            value
-    global_y      pelvis_tx          global_y (m, forward)
-    global_z      pelvis_ty          global_z + standing pelvis height (thigh + shank,
-                                     0.778 m: the pelvis height above the floor, m)
-    global_rot    pelvis_tilt        -global_rot (deg; OpenSim: negative = anterior tilt)
-    spine         lumbar_extension   -spine
-    shoulder      arm_flex_r, _l     -shoulder (the one arm stands for both)
-    elbow         elbow_flex_r, _l   -elbow
-    hip_r         hip_flexion_r      -hip_r
-    knee_r        knee_angle_r       -knee_r (OpenSim: flexion negative)
-    ankle_r       ankle_angle_r      -ankle_r (OpenSim: dorsiflexion positive)
-    mtp_r         mtp_angle_r        -mtp_r (OpenSim: toes up positive)
-    (left leg alike)
-
-Every rotation changes sign because our joint axes point to the body's left (-x in the
-y-forward, z-up frame) while OpenSim's sagittal axes point to its right (+z). The angle
-zeros agree (upright standing, feet flat, arm hanging); the segment geometry is ours, not
-gait2392's, so the file drives an OpenSim model kinematically but not dimension for dimension.
-
-Ground reaction forces (``grf.mot``, inDegrees=no), in OpenSim's ground frame: x forward,
-y up, z to the right. Ours is y forward, z up, so OpenSim (x, y, z) = (our y, our z, 0).
-Per foot (prefix ``r_`` / ``l_``): ``ground_force_vx, _vy, _vz`` (N), the application point
-``ground_force_px, _py, _pz`` (m: the centre of pressure, on the floor, z = 0: the model is
-sagittal) and ``ground_torque_x, _y, _z`` (N m, about that point, in ground axes). The
-torque is the moment of the per-point contact forces about the CoP, so force, point and
-torque together reproduce the predicted contact wrench exactly (only ground_torque_z can
-be non-zero: minus the sum of height times fore-aft force over points above the floor).
-Where a foot carries less than ``MIN_FORCE`` N (off the ground), its force and torque are 0
-and its point stays at the last centre of pressure (the next one before its first
-contact; the ball of the foot if it never touches).
+motion.mot: the 14 coordinates (deg; global_y, global_z in m), our DOF names or, with
+names='opensim', gait2392 / Rajagopal names, signs and offsets (``OPENSIM_COORDINATES``).
+grf.mot: per foot, force (N), centre of pressure (m) and free torque (N m) in OpenSim's
+ground frame (x forward, y up, z right). Conventions, the name table and the round trip
+through OpenSim's InverseDynamicsTool: docs/findings/opensim.md.
 """
 
 from __future__ import annotations
@@ -50,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from deliversim.dynamics.functions import CONTACT_KEYS
+from deliversim.interop.storage import write_mot
 from deliversim.model.skeleton import DOF_NAMES, SIDES
 from deliversim.motion.motion import Motion
 
@@ -70,46 +36,6 @@ OPENSIM_COORDINATES: dict[str, list[tuple[str, float, float | None]]] = {
 GRF_SUFFIXES = ("ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
                 "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z")
 FOOT_BODY = {"r": "calcn_r", "l": "calcn_l"}  # OpenSim body names the loads apply to
-
-
-def write_mot(path: str | Path, name: str, labels: list[str], data: np.ndarray, in_degrees: bool,
-              comments: tuple[str, ...] = ()) -> Path:
-    """Write an OpenSim Storage file: data (N, len(labels)), first column time (s)."""
-    data = np.asarray(data, dtype=float)
-    if data.ndim != 2 or data.shape[1] != len(labels) or labels[0] != "time":
-        raise ValueError("write_mot: data must be (N, len(labels)) with 'time' the first label")
-    lines = [name, "version=1", f"nRows={data.shape[0]}", f"nColumns={data.shape[1]}",
-             f"inDegrees={'yes' if in_degrees else 'no'}", *comments, "endheader", "\t".join(labels)]
-    lines += ["\t".join(f"{v:.15g}" for v in row) for row in data]
-    path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
-    return path
-
-
-def read_mot(path: str | Path) -> tuple[dict, list[str], np.ndarray]:
-    """Read an OpenSim Storage file: (header {key: value, 'name', 'comments'}, labels, data (N, M)).
-
-    Checks nRows and nColumns against the table.
-    """
-    lines = Path(path).read_text().splitlines()
-    try:
-        end = next(i for i, ln in enumerate(lines) if ln.strip().lower() == "endheader")
-    except StopIteration:
-        raise ValueError(f"{path}: no 'endheader' line; not an OpenSim .mot/.sto file") from None
-    header: dict = {"name": lines[0].strip(), "comments": []}
-    for ln in lines[1:end]:
-        if "=" in ln and " " not in ln.split("=", 1)[0]:
-            k, v = ln.split("=", 1)
-            header[k.strip()] = v.strip()
-        else:
-            header["comments"].append(ln)
-    labels = lines[end + 1].split("\t")
-    rows = [ln for ln in lines[end + 2:] if ln.strip()]
-    data = np.array([[float(x) for x in ln.split("\t")] for ln in rows]).reshape(len(rows), len(labels))
-    if int(header.get("nRows", len(rows))) != len(rows) or int(header.get("nColumns", len(labels))) != len(labels):
-        raise ValueError(f"{path}: header says {header.get('nRows')} x {header.get('nColumns')}, "
-                         f"table is {len(rows)} x {len(labels)}")
-    return header, labels, data
 
 
 def coordinate_table(motion: Motion, names: str = "deliversim") -> tuple[list[str], np.ndarray]:

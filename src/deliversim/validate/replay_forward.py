@@ -1,28 +1,9 @@
-"""Forward replay: the MuJoCo twin with contacts, driven by the predicted torques plus a
-time-varying LQR (``deliversim.validate.lqr``) that balances the unactuated root.
-
-Control (the 11 motors only; the global DOFs are never actuated), at every 1 ms step k:
-
-    tau = tau_pred(t) + s K(t) (x_ref(t) - x),   x = [q, qd] (28,)
-
-with K from the LQR grid interval holding t and s the feedback scale (1: the replay,
-0: open loop). The control limits are switched off so a clamp cannot silently change the
-replay; torques beyond the model's ctrlrange are reported instead.
-
-Integrator: MuJoCo's ``discrete`` at the MJCF's 1 ms; the gains are computed with the
-same model, so the linearisation is that of the simulated step.
-
-References: x_ref is the prediction lowered by the contact offset (see lqr): q_ref, qd_ref
-are cubic Hermite interpolants of the samples (q with qd, qd with qdd); tau_pred and the
-predicted GRF are linear; box_mass is held from the last sample.
-
-Start: the twin is first held at the first reference sample (frozen, qd = 0, torques
-tau_pred(t0), the first gain) for SETTLE_S; the replay then starts from that settled state
-with the predicted qd (the offset from the lowered q0 is reported).
-
-Fallen: pelvis or head height more than FALL_HEIGHT_M from the prediction, or trunk pitch
-(global_rot + spine) more than FALL_PITCH_RAD from it. Only the foot spheres collide
-with the floor, so a fallen body sinks through it: heights are the test.
+"""Forward replay: the MuJoCo twin with contacts (1 ms steps, ``discrete`` integrator) driven
+by tau = tau_pred(t) + s K(t) (x_ref(t) - x) on the 11 motors, x = [q, qd] (28,), K (11, 28)
+from ``validate.lqr``, s the feedback scale (1: the replay, 0: open loop); ctrl limits off
+(excess reported). Records per 1 ms step: state, torques (N m), floor force per foot (N),
+CoP (m), pelvis/head height (m), trunk pitch (rad). Settle, references, fall test and
+speed: docs/findings/lqr_replay.md.
 """
 
 from __future__ import annotations
@@ -221,31 +202,34 @@ def _forward_replay(m, ids, motion, scale, gains: LqrGains, stop_when_fallen) ->
     h_ref, p_ref = ref["height"], ref["pitch"]
     check = max(1, int(round(0.01 / dt)))
     n, diverged = steps, False
-    step, rne, dot = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot
+    step, rne, dot, sub = mujoco.mj_step, mujoco.mj_rnePostConstraint, np.dot, np.subtract
     biasprm, g_now = m.actuator_biasprm, -1
-    g_list, K_list, bias_list = g_idx.tolist(), list(K_off), list(bias)  # plain ints and views: cheaper per step
-    com_root = subtree_com[root]
     t_wall = _time.perf_counter()
-    for k in range(steps):
-        x = x_rec[k]
+    # Plain ints and row views, made before the loop: indexing an array per step costs more.
+    g_list, K_list, bias_list = g_idx.tolist(), list(K_off), list(bias)
+    rows = zip(range(steps), g_list, list(c), list(x_rec), list(tau_rec), list(site_rec), list(cf_rec), list(c_rec),
+               strict=True)
+    fb = np.empty(m.nu)
+    com_root = subtree_com[root]
+    for k, g, c_k, x, tau_k, site_k, cf_k, com_k in rows:
         x[:nv] = qpos
         x[nv:] = qvel
-        if k in box_changes:
-            set_box_mass(m, ids, ref["box"][k])
-        g = g_list[k]
         if g != g_now:
             biasprm[:, :3] = bias_list[g]
+            K_g = K_list[g]
             g_now = g
-        d_ctrl[:] = c[k] - dot(K_list[g], x)
+        if k in box_changes:
+            set_box_mass(m, ids, ref["box"][k])
+        sub(c_k, dot(K_g, x, out=fb), out=d_ctrl)
         step(m, d)  # what is read below belongs to step k's state
         if d.time < (k + 0.5) * dt:  # MuJoCo reset an unstable state (time back to 0)
             n, diverged = k, True
             break
         rne(m, d)
-        tau_rec[k] = act_force
-        site_rec[k] = site_xpos
-        cf_rec[k] = cfrc_ext
-        c_rec[k] = com_root
+        tau_k[:] = act_force
+        site_k[:] = site_xpos
+        cf_k[:] = cfrc_ext
+        com_k[:] = com_root
         if stop_when_fallen and k % check == 0 and _fallen(site_rec[k:k + 1], x_rec[k:k + 1], h_ref[k:k + 1],
                                                             p_ref[k:k + 1], ids).any():
             n = k + 1
