@@ -8,7 +8,8 @@ depth by which MuJoCo's soft foot spheres must sink so that its inverse dynamics
 the first (static) sample with no root force, as MuJoCo's LQR tutorial does for a humanoid.
 
 Linearisation: ``mujoco.mjd_transitionFD`` (forward differences) at every
-LINEARISE_STRIDE-th sample of the prediction (and the last), at the reference state and
+LINEARISE_STRIDE-th sample of the prediction (about every LINEARISE_DT_S on a denser
+reference; and the last), at the reference state and
 the predicted torque, linear in time between them; the contact set is MuJoCo's at the
 reference's own state, checked at every sample against the prediction's loaded points
 (``linearise`` returns the agreement).
@@ -54,6 +55,7 @@ JOINT_RAD = 0.2  # rad (m for global_y, global_z), tolerated coordinate error
 RATE_RADPS = 2.0  # rad/s (m/s), tolerated velocity error
 OFFSET_BRACKET_M = (-0.02, 0.02)  # m, search interval of the contact offset
 LINEARISE_STRIDE = 2  # linearise every stride-th sample (and the last), linear in time between (findings)
+LINEARISE_DT_S = 0.045  # s; on a denser reference (the 200 Hz output) linearise about this often
 TORQUE_FRACTION = 1.0  # tolerated feedback torque as a fraction of each motor's limit (R)
 
 
@@ -173,6 +175,13 @@ def linearised_samples(n: int, stride: int | None = None) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, n, stride), n - 1])
 
 
+def linearise_stride(t: np.ndarray) -> int:
+    """LINEARISE_STRIDE, or more on a reference sampled faster than every LINEARISE_DT_S / 2
+    (the dense output: 200 Hz), so that the linearisations stay about LINEARISE_DT_S apart."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else LINEARISE_DT_S
+    return max(LINEARISE_STRIDE, int(round(LINEARISE_DT_S / dt)))
+
+
 def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float, stride: int | None = None):
     """Per sample: A_h (N, 28, 28), B_h (N, 28, 11), Q (N, 28, 28) (at the samples of
     ``linearised_samples``, linear in time between them), contact agreement (N, 6)."""
@@ -181,7 +190,7 @@ def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float, st
     d = mujoco.MjData(m)
     loaded = contact_set(motion)
     N = len(motion.time)
-    li = linearised_samples(N, stride)
+    li = linearised_samples(N, linearise_stride(motion.time) if stride is None else stride)
     lin, L = set(li.tolist()), len(li)
     As, Bs, Qs = np.empty((L, 2 * nv, 2 * nv)), np.empty((L, 2 * nv, nu)), np.empty((L, 2 * nv, 2 * nv))
     agree = np.empty((N, len(ids.contact_geom)), dtype=bool)
