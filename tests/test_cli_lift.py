@@ -47,13 +47,15 @@ def _check_run_folder(out: Path, phase: str, start, end, weight: float) -> dict:
     """The output contract of a one-phase run; returns summary.json."""
     cols, rows = _rows(out / "trajectory.csv")
     assert cols[: len(CONTRACT)] == CONTRACT and cols == trajectory_columns()
-    assert len(rows) == 25 and {r["phase"] for r in rows} == {phase}
+    # a uniform 200 Hz grid evaluated from the solution (tasks/dense.py)
+    assert len(rows) == 201 and {r["phase"] for r in rows} == {phase}
     t = _col(rows, "time")
-    assert t[0] == 0.0 and t[-1] == pytest.approx(1.0) and np.all(np.diff(t) > 0)
+    assert t[0] == 0.0 and t[-1] == pytest.approx(1.0) and np.allclose(np.diff(t), 0.005, atol=1e-6)
     box = np.stack([_col(rows, "box_y"), _col(rows, "box_z")], axis=1)
     assert np.abs(box[0] - start).max() < 1e-3 and np.abs(box[-1] - end).max() < 1e-3
-    for d in ("global_y", "global_z", "global_rot"):  # root residual ~ 0
-        assert np.abs(_col(rows, f"tau_{d}")).max() < 1e-6
+    # root residual: 0 at the optimisation's samples, within 3 % of body weight between them
+    residual = np.abs(np.stack([_col(rows, "tau_global_y"), _col(rows, "tau_global_z")])).max()
+    assert residual < 0.03 * 80.0 * 9.81
     for s in ("r", "l"):  # both feet loaded; CoP between heel (-0.05 m) and toe tip (0.19 m)
         cop = _col(rows, f"cop_{s}_y")
         assert np.all(cop >= -0.05 - 1e-9) and np.all(cop <= 0.19 + 1e-9)
@@ -69,6 +71,8 @@ def _check_run_folder(out: Path, phase: str, start, end, weight: float) -> dict:
     assert ph["peak_torques"]["spine"] == pytest.approx(np.abs(tau_spine).max(), rel=1e-12)
     assert summary["inputs"]["weight"] == weight and summary["box_mass_kg"] == pytest.approx(weight / 9.81, rel=1e-3)
     assert summary["body_mass_kg"] == pytest.approx(80.0)
+    assert summary["max_root_residual_N"] == pytest.approx(residual, rel=1e-9)
+    assert summary["output_rate_Hz"] == pytest.approx(200.0)
     for f in FIGURES:
         data = (out / "figures" / f).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 20_000, f  # a real picture, not an empty canvas

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from deliversim import __version__
-from deliversim.model.skeleton import Skeleton
+from deliversim.model.skeleton import DOF_NAMES, Skeleton
 from deliversim.motion.io import atomic_dir, write_json, write_trajectory_csv
 from deliversim.motion.motion import Motion
 from deliversim.output_paths import check_out_dir, check_out_file
@@ -33,6 +33,10 @@ def check_outputs(out: str | Path, rerun: str | None, video: str | None) -> None
 def summary(skel: Skeleton, command: str, inputs: dict, motion: Motion, phases: dict) -> dict:
     """The summary.json dict: inputs, body mass, and per phase the solver facts."""
     solve = sum(p["wall_time_s"] for p in phases.values())
+    for name, p in phases.items():  # peaks over the dense output (between the samples too)
+        if name in motion.phases:
+            peaks = np.abs(motion.tau[motion.phase == name]).max(axis=0)
+            p["peak_torques"] = {n: float(v) for n, v in zip(DOF_NAMES, peaks, strict=True)}
     return {
         "deliversim": __version__,
         "command": command,

@@ -176,10 +176,10 @@ def linearised_samples(n: int, stride: int | None = None) -> np.ndarray:
 
 
 def linearise_stride(t: np.ndarray) -> int:
-    """LINEARISE_STRIDE, or more on a reference sampled faster than every LINEARISE_DT_S / 2
-    (the dense output: 200 Hz), so that the linearisations stay about LINEARISE_DT_S apart."""
+    """LINEARISE_STRIDE on a sampled reference; on the dense output (rows at most 7.5 ms
+    apart: 200 Hz) every row about LINEARISE_DT_S, as every second sample of a walking phase."""
     dt = float(np.median(np.diff(t))) if len(t) > 1 else LINEARISE_DT_S
-    return max(LINEARISE_STRIDE, int(round(LINEARISE_DT_S / dt)))
+    return LINEARISE_STRIDE if dt > 0.0075 else max(LINEARISE_STRIDE, int(round(LINEARISE_DT_S / dt)))
 
 
 def linearise(m: mujoco.MjModel, ids: TwinIds, motion: Motion, offset: float, stride: int | None = None):
