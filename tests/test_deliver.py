@@ -165,7 +165,9 @@ def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, deliver
         assert "seed" in start and "160N" not in start, start
     carry_heavy = heavy.phases["carry"].motion.peak_torques()
     carry_light = delivery.phases["carry"].motion.peak_torques()
-    assert carry_heavy["elbow"] > carry_light["elbow"] + 5.0  # N m, far beyond the solver's tolerances
+    # 19.9 against 16.0 N m (the torque-rate penalty took the heel-strike jerk out of the
+    # elbow: 62 against 50 before); 15 % is far beyond the solver's tolerances
+    assert carry_heavy["elbow"] > 1.15 * carry_light["elbow"]
     peak_heavy, peak_light = heavy.motion.peak_torques(), delivery.motion.peak_torques()
     assert peak_heavy["shoulder"] > peak_light["shoulder"] + 5.0  # the shoulder carries the box (tests/test_carry.py)
 

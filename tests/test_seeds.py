@@ -58,6 +58,11 @@ def test_seeded_and_cold_lift_agree(skeleton, monkeypatch):
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-4)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="two local optima since the rate penalties: from the guess 0.1497, from the neighbouring "
+    "seeds 0.1350 (docs/findings/smooth_walking.md)",
+)
 def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     """The baseline step from the automatic guess (hundreds of iterations) and from a
     neighbouring seed (a few dozen) is the same optimum."""

@@ -1,35 +1,19 @@
 """Time-varying LQR along a predicted motion, from MuJoCo's own linearisation.
 
-State x = [q, qd] (28,) in DOF order (MuJoCo's qpos, qvel: every joint is a slide or a
-hinge, so qpos differences are its tangent space); control u (11,) the motor torques.
-
-Reference: the prediction lowered by the contact offset (``penetration_offset``): the
-depth by which MuJoCo's soft foot spheres must sink so that its inverse dynamics carries
-the first (static) sample with no root force, as MuJoCo's LQR tutorial does for a humanoid.
-
-Linearisation: ``mujoco.mjd_transitionFD`` (forward differences) at every
-LINEARISE_STRIDE-th sample of the prediction (about every LINEARISE_DT_S on a denser
-reference; and the last), at the reference state and
-the predicted torque, linear in time between them; the contact set is MuJoCo's at the
-reference's own state, checked at every sample against the prediction's loaded points
-(``linearise`` returns the agreement).
-
-Grid: gains on a LQR_STEP_S grid: A_h = A^n, B_h = (I + A + .. + A^(n-1)) B with
-n = LQR_STEP_S / timestep (the torque held for n steps), from the sample nearest each grid
-time; finite-horizon Riccati backwards, terminal cost the stationary cost-to-go of the last
-sample (``stationary_cost``). The feedback is applied at every step with the gain of the
-grid interval; each motor's gains on its own joint go into its affine bias, which MuJoCo's
-discrete integrator treats implicitly.
-
-Cost (Bryson's rule: each term divided by the square of its tolerated size; finite horizon,
-terminal cost the stationary (infinite-horizon) cost-to-go at the last sample, so the gains
-do not fade at the end):
-  R = diag(1 / (TORQUE_FRACTION tau_max)^2), tau_max the larger magnitude of each motor's
-  ctrlrange;
-  Q = C' W C with rows: centre of mass y relative to the mean of the loaded contact points
-  (COM_SUPPORT_M) and its rate (COM_RATE_MPS), trunk pitch global_rot + spine (PITCH_RAD),
-  plus every coordinate (JOINT_RAD; m for the translations) and every velocity
-  (RATE_RADPS): a weak pull back to the reference posture.
+State x = [q, qd] (28,) in DOF order (MuJoCo's qpos, qvel); control u (11,) the motor
+torques. Reference: the prediction lowered by the contact offset (``penetration_offset``,
+the depth at which MuJoCo's soft feet carry the first, static sample with no root force).
+Linearisation: ``mujoco.mjd_transitionFD`` (forward differences, FD_EPS) at every
+LINEARISE_STRIDE-th sample (about every LINEARISE_DT_S on the dense output; and the
+last), at the reference state and predicted torque, linear in time between; the contact
+set is MuJoCo's at the reference state, checked against the prediction's loaded points.
+Gains on a LQR_STEP_S grid (the torque held n = LQR_STEP_S / timestep steps: A^n and
+(I + A + .. + A^(n-1)) B), finite-horizon Riccati backwards from the stationary cost of
+the last sample (``stationary_cost``, by doubling). Each motor's gains on its own joint go
+into its affine bias, which MuJoCo's discrete integrator treats implicitly.
+Cost (Bryson's rule): R = diag(1 / (TORQUE_FRACTION tau_max)^2); Q = C' W C on the centre
+of mass relative to the loaded contact points (COM_SUPPORT_M, COM_RATE_MPS), the trunk
+pitch (PITCH_RAD) and a weak pull to the reference posture (JOINT_RAD, RATE_RADPS).
 Record of what was tried and measured: docs/findings/lqr_replay.md.
 """
 
