@@ -6,11 +6,12 @@ Every seed comes from IPOPT on the current problems, each solve starting from th
 already stored (a blend or the nearest; old ones whose structure still fits included; --fresh deletes them
 first, so the chain starts from the automatic guesses): the baseline lift and the 80 N,
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
-neighbours, then the deliveries of a grid (80, 120, 160 N at 1.0 and 1.2 m/s; 80 and
-120 N at 1.4 m/s), whose transitions, carrying step and unload become seeds too (and the
-lift, once per weight). Prints each solve's start and iterations. Run it after any change
-to a problem's structure (tests/test_seeds.py says when); with --fresh it takes about an
-hour on two cores (the walking phases' dense samples, docs/findings/smooth_walking.md).
+neighbours, then the deliveries of a grid (80-160 N by 20 N at 1.0-1.3 m/s by 0.1 m/s, 80 N
+at 1.35 m/s, 80-120 N at 1.4 m/s), whose transitions, carrying step and unload become seeds too (and the
+lift, once per weight). Prints each solve's start and iterations. Takes ~6 minutes from
+the stored seeds, ~20 with --fresh (its first delivery's transitions from the guesses:
+~4 minutes each); run it after any change to a problem's structure (tests/test_seeds.py
+says when).
 """
 
 from __future__ import annotations
@@ -40,10 +41,11 @@ CARRY_CASES = [
 # At 1.4 m/s the two-step start has the hips and the elbow at their torque limits, and
 # with the box kept below the carrying ceiling (tasks/transition.py) it converged for
 # 80-120 N only: for 140 N IPOPT had not converged after 10 minutes of fallbacks.
-GRID_WEIGHTS = (80.0, 120.0, 160.0)  # N
-GRID_SPEEDS = (1.2, 1.0)  # m/s (1.2 first: the thesis default)
-BRISK_WEIGHTS = (80.0, 120.0)  # N, at 1.4 m/s
-DELIVERIES = [(f"{w:g}N_{v:.1f}", DeliverySettings(weight=w, speed=v)) for v in GRID_SPEEDS for w in GRID_WEIGHTS]
+GRID_WEIGHTS = (80.0, 100.0, 120.0, 140.0, 160.0)  # N
+GRID_SPEEDS = (1.2, 1.1, 1.0, 1.3, 1.4)  # m/s (1.2 first: the thesis default)
+BRISK_WEIGHTS = (80.0, 100.0, 120.0)  # N, at 1.4 m/s
+DELIVERIES = [(f"{w:g}N_{v:.1f}", DeliverySettings(weight=w, speed=v)) for v in GRID_SPEEDS[:4] for w in GRID_WEIGHTS]
+DELIVERIES += [("80N_1.35", DeliverySettings(speed=1.35))]
 DELIVERIES += [(f"{w:g}N_1.4", DeliverySettings(weight=w, speed=1.4)) for w in BRISK_WEIGHTS]
 
 

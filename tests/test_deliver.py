@@ -111,12 +111,14 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
 def test_brisk_delivery_starts_with_a_longer_first_step(skeleton, delivery):
     """1.4 m/s, the fastest speed of the seed grid (the 80 N thesis carrying case): the start
     transition reaches it (with its first step fixed at 0.8 step lengths it had no solution
-    from 1.375 m/s on), and to reach the faster gait its first step is longer than at 1.2 m/s."""
+    from 1.375 m/s on), and to reach the faster gait its first step is longer than at 1.2 m/s
+    (0.78 against 0.75 step lengths; 0.75 against 0.60 before the contact forces were made
+    continuous at the foot events: docs/findings/smooth_walking.md)."""
     brisk = solve_delivery(skeleton, DeliverySettings(speed=1.4))
     _check_delivery(brisk)
     first_brisk = brisk.phases["transition_1"].extra["first_step"]
     first_default = delivery.phases["transition_1"].extra["first_step"]
-    assert first_brisk > first_default + 0.05
+    assert first_brisk > first_default + 0.01
     assert first_brisk < FIRST_STEP_BOUNDS[1] - 0.05  # chosen, not held at a bound
 
 
