@@ -4,7 +4,7 @@
 
 Cases: the thesis defaults (80 N, 1.2 m/s, 2 steps), whose phases start from their own
 stored seeds (deliversim.tasks.seeds), and OFF_GRID, inputs between the seeds of the grid
-(80, 120, 160 N at 1.0 and 1.2 m/s, 80 and 120 N at 1.4 m/s: scripts/make_seeds.py), solved from blends of
+(80-160 N by 20 N, 1.0-1.4 m/s by 0.1 m/s: scripts/make_seeds.py), solved from blends of
 the seeds around them. --cold adds the defaults with the seeds off (every phase from its
 automatic guess). Target (issue 4): solve time below the duration of the motion. The solve
 time is the wall clock of solve_delivery with its phases built, independent phases

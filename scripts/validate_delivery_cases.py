@@ -41,7 +41,7 @@ def main() -> None:
     print("| case | phase | upright | GRF z RMSE r | GRF z RMSE l | feedback | min scale | open loop s | root z |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, settings in CASES.items():
-        rep = validate_motion(solve_delivery(skel, settings).motion)
+        rep = validate_motion(solve_delivery(skel, settings).dense_motion())  # what a run writes
         if args.out:
             (Path(args.out) / name).mkdir(parents=True, exist_ok=True)
             (Path(args.out) / name / "validation.json").write_text(json.dumps(rep, indent=2))
