@@ -101,6 +101,7 @@ def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_
     for name in ("motion.png", "joint_angles.png", "joint_torques.png", "grf.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
         assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
+    assert (out / "figures" / "gait_cycle.png").stat().st_size > 10_000  # against normal walking
 
 
 def _check_delivery(out):

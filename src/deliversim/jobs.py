@@ -82,7 +82,8 @@ def write_run(
     with atomic_dir(out) as tmp:
         # The figures are drawn in child processes beside the rest (deliversim.viz.background).
         figures = FigureJobs()
-        figures.submit(write_figures, motion, tmp / "figures", time_axis="real")
+        step = summary_dict.get("phases", {}).get("carry", {}).get("duration_s")
+        figures.submit(write_figures, motion, tmp / "figures", time_axis="real", step_duration=step)
         if len(motion.phases) > 1:
             figures.submit(write_figures, motion, tmp / "figures" / "phase_axis", time_axis="phase")
         ergo = ergonomic_summary(motion, niosh)

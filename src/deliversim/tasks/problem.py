@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from deliversim.dynamics.functions import CONTACT_KEYS, N_CONTACT, dynamics_functions
+from deliversim.dynamics.passive import passive_torques
 from deliversim.model.skeleton import ACTUATED_DOFS, N_DOF, Skeleton
 from deliversim.motion.bspline import basis
 from deliversim.tasks.coordinates import MAX_LEG_EXTENSION, CoordinateMap, derivative_map, free_map
@@ -284,13 +285,15 @@ class PhaseProblem:
                 self.constrain(f"leg_extension_{side}", self.leg_extension[:, j], 0.0, MAX_LEG_EXTENSION)
                 self.constrain(f"leg_extension_mid_{side}", ext_mid.T[:, j], 0.0, MAX_LEG_EXTENSION)
         act = list(ACTUATED_DOFS)
+        # What the muscles supply: the net moment, less the tissues' passive one if modelled.
+        self.tau_active = self.tau - passive_torques(self.q, xp=ca) if self.num.passive_moments else self.tau
         rng = skel.tau_upper[act] - skel.tau_lower[act]
         rng_S = ca.DM(np.tile(rng, (lay.n_samples, 1)))
         # Constraints are scaled to O(1) for IPOPT: torques by their range, the root
         # residual by the weight (N, and N m per metre); violations are reported unscaled.
         self.constrain(
             "torque_limits",
-            self.tau[:, act] / rng_S,
+            self.tau_active[:, act] / rng_S,
             np.tile(skel.tau_lower[act] / rng, (lay.n_samples, 1)),
             np.tile(skel.tau_upper[act] / rng, (lay.n_samples, 1)),
             unit=np.tile(rng, (lay.n_samples, 1)),
@@ -302,7 +305,7 @@ class PhaseProblem:
         self.set_force_bounds(np.ones((lay.n_samples, N_CONTACT), dtype=bool))
         # Objective: eq 4.1, normalised dynamic effort of the actuated joints, plus a small
         # regularisation of the contact forces that removes their flat split directions.
-        eff = ca.sum2((self.tau[:, act] / rng_S) ** 2)
+        eff = ca.sum2((self.tau_active[:, act] / rng_S) ** 2)
         self.effort = self.trapezoid(eff)
         self.add_objective(self.effort)
         self.add_objective(self.num.force_regularisation * self.trapezoid(ca.sum2(self.F_scaled**2)))
@@ -310,7 +313,7 @@ class PhaseProblem:
         # found a force-rate cost essential for human-like GRF); sums over the sample
         # intervals of (rate)^2 dt with the rate a finite difference.
         self.force_rate = self.rate_integral(self.F_scaled)
-        self.torque_rate = self.rate_integral(self.tau[:, act] / rng_S)
+        self.torque_rate = self.rate_integral(self.tau_active[:, act] / rng_S)
         self.add_objective(self.num.force_rate * self.force_rate + self.num.torque_rate * self.torque_rate)
 
     def independent_at(self, row: int):

@@ -57,6 +57,11 @@ class Numerics:
     # joints (1/s; forces piecewise linear between samples). 0 in lifts, as in the thesis.
     force_rate: float = 0.0
     torque_rate: float = 0.0
+    # Passive elastic moments of hip, knee and ankle (Riener & Edrich 1999,
+    # deliversim.dynamics.passive): the effort and the strength limits then bound the net
+    # moment minus the passive one, what the muscles supply. Off: the thesis's formulation
+    # (docs/findings/carrying.md: the step stays crouched with them).
+    passive_moments: bool = False
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,83 @@
+"""The carrying step under model variants, against the thesis's model (issue 15, item 4).
+
+    .venv/bin/python scripts/gait_variants.py [VARIANT ...]
+
+VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener & Edrich's
+passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
+20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF). Each
+is solved for 80 N at 1.2 m/s from the stored seed, and again after a detour through a
+straight stance knee (capped at 20 deg, then released), and printed as the gait table of
+scripts/gait_kinematics.py with the objective and effort. Results:
+docs/findings/carrying.md, "The crouch".
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from deliversim import load_skeleton  # noqa: E402
+from deliversim.tasks import carry  # noqa: E402
+from deliversim.tasks.lift import PhaseOutcome  # noqa: E402
+from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
+
+
+def _variant(base, numerics, name: str):
+    """(skeleton, numerics) of a variant; sets carry.HEEL_OFF as a side effect."""
+    skel, carry.HEEL_OFF = base, HEEL_OFF
+    for change in name.split("+"):
+        if change == "passive":
+            numerics = dataclasses.replace(numerics, passive_moments=True)
+        elif change.startswith("ankle"):
+            lower = base.q_lower.copy()
+            lower[[8, 12]] = -np.radians(float(change[5:]))
+            skel = dataclasses.replace(base, q_lower=lower)
+        elif change.startswith("heel"):
+            carry.HEEL_OFF = float(change[4:])
+        elif change != "thesis":
+            raise SystemExit(f"gait_variants: unknown change {change!r}")
+    carry.carry_problem.cache_clear()
+    return skel, numerics
+
+
+HEEL_OFF = carry.HEEL_OFF
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    default = ["thesis", "passive", "ankle35", "heel0.5", "passive+ankle35+heel0.5"]
+    ap.add_argument("variants", nargs="*", default=default)
+    args = ap.parse_args()
+    base = load_skeleton()
+    settings = carry.CarrySettings()
+    seed = carry.solve_carry(base, settings)
+    keys = ("stance knee", "swing knee", "hip range", "ankle range", "knee rad/s", "hip rad/s", "ankle rad/s",
+            "GRF peak 1", "GRF trough", "GRF peak 2")
+    print(f"{'variant, start':<44}{'objective':>10}{'effort':>8}" + "".join(f"{k:>12}" for k in keys))
+    print(f"{'normal walking':<62}" + "".join(f"{NORMAL[k]:>12}" for k in keys))
+    for name in args.variants:
+        skel, numerics = _variant(base, settings.numerics, name)
+        pb = carry.carry_problem(skel, numerics)
+        for start, caps in (("seed", (carry.NO_CAP,)), ("via 20 deg knee", (np.radians(20.0), carry.NO_CAP))):
+            params, x, label = dict(seed.params), seed.result.x, f"{name}, {start}"
+            for cap in caps:
+                r = pb.solve(params | {"stance_knee_cap": cap}, x)
+                if cap != carry.NO_CAP and not r.success:
+                    label += " (capped: failed)"
+                x = r.x if r.success else x
+            if not r.success:
+                print(f"{label:<44}  failed: {r.status}")
+                continue
+            o = PhaseOutcome(carry.to_walking_motion(skel, r, params["box_mass"], "carry"), r, 0.0, "carry", pb, params)
+            t = gait_table(skel, o)
+            cells = "".join(f"{t[k]:12.{_digits(k)}f}" for k in keys)
+            print(f"{label:<44}{r.objective:>10.4f}{r.effort:>8.4f}" + cells, flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""Passive elastic joint moments of the legs (Riener & Edrich 1999).
+
+R. Riener, T. Edrich (1999), "Identification of passive elastic joint moments in the lower
+extremities", J. Biomech. 32(5):539-544, eqs for the hip, knee and ankle: double
+exponentials in the joint angles (deg) that include the biarticular couplings (hamstrings
+hip-knee, rectus femoris, gastrocnemius knee-ankle). In their convention hip and knee
+flexion and ankle plantarflexion are positive, and so are the flexion / plantarflexion
+moments (N m). This model's signs (DESIGN.md): hip flexion is negative q, knee flexion
+positive, ankle plantarflexion positive, so phi_H = -q_hip, phi_K = q_knee,
+phi_A = q_ankle and the generalised forces are (-M_H, M_K, M_A).
+
+The passive moments are what tissues give for free: the joint's net (inverse-dynamics)
+moment minus them is what the muscles must supply, which is what costs effort and what
+the strength limits bound (docs/findings/carrying.md, "Passive joint moments").
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from deliversim.model.skeleton import DOF_NAMES, N_DOF
+
+DEG = 180.0 / np.pi
+# The fits hold over the measured ranges (Riener & Edrich 1999, Figs 2-4); the exponentials
+# are used as they are outside them too: clipping the angles there made IPOPT stall at the
+# kink (a carrying step's trailing hip extends past 30 deg; docs/findings/carrying.md).
+
+
+def leg_moments(q_hip, q_knee, q_ankle, xp=np):
+    """(hip, knee, ankle) passive generalised forces (N m, this model's signs) of one leg
+    for its joint angles (rad; arrays of any one shape, numpy or CasADi with xp=ca)."""
+    h, k, a = -q_hip * DEG, q_knee * DEG, q_ankle * DEG
+    exp = np.exp if xp is np else ca.exp
+    m_hip = exp(1.4655 - 0.0034 * k - 0.0750 * h) - exp(1.3403 - 0.0226 * k + 0.0305 * h) + 8.072
+    m_knee = (
+        exp(1.800 - 0.0460 * a - 0.0352 * k + 0.0217 * h)
+        - exp(-3.971 - 0.0004 * a + 0.0495 * k - 0.0128 * h)
+        - 4.820
+        + exp(2.220 - 0.150 * k)
+    )
+    m_ankle = exp(2.1016 - 0.0843 * a - 0.0176 * k) - exp(-7.9763 + 0.1949 * a + 0.0008 * k) - 1.792
+    return -m_hip, m_knee, m_ankle
+
+
+LEG_JOINTS = {side: [DOF_NAMES.index(f"{j}_{side}") for j in ("hip", "knee", "ankle")] for side in ("r", "l")}
+
+
+def passive_torques(q, xp=np):
+    """(S, 14) passive generalised forces (N m; 0 outside the legs' hip, knee, ankle) for
+    (S, 14) joint angles q (rad), numpy or CasADi SX with xp=ca."""
+    if xp is np:
+        q = np.atleast_2d(q)
+        out = np.zeros_like(q, dtype=float)
+        for idx in LEG_JOINTS.values():
+            for j, m in zip(idx, leg_moments(q[:, idx[0]], q[:, idx[1]], q[:, idx[2]]), strict=True):
+                out[:, j] = m
+        return out
+    cols = [ca.SX.zeros(q.shape[0], 1) for _ in range(N_DOF)]
+    for idx in LEG_JOINTS.values():
+        for j, m in zip(idx, leg_moments(q[:, idx[0]], q[:, idx[1]], q[:, idx[2]], xp=ca), strict=True):
+            cols[j] = m
+    return ca.horzcat(*cols)

@@ -1,0 +1,119 @@
+"""The carrying gait against normal walking: one gait cycle of the predicted stride over a
+published band (issue 15, item 7).
+
+``stride(motion, step_duration)`` takes the first carrying step of a motion and, because
+the steps are mirror images of each other (tasks.carry: symmetry constraints), builds the
+landing leg's whole gait cycle from it: the landing leg over the step (0-50 %), then the
+other leg over the same step (50-100 %). ``gait_cycle_figure`` draws hip and knee
+flexion, ankle dorsiflexion (deg) and that foot's vertical GRF (body + box weights) over
+the band of ``normal_walking()`` (mean +- 1 SD; source in its data file).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib.resources import files
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from deliversim.model.skeleton import DOF_NAMES
+from deliversim.motion.motion import Motion
+from deliversim.viz.figures import fixed_margins
+from deliversim.viz.style import SIDE_COLOR
+
+REFERENCE_FILE = "normal_walking.csv"
+REFERENCE_LABEL = "normal walking, mean ± 1 SD (Schwartz et al. 2008, free speed)"
+# (key, title, unit); keys index stride() and the reference table.
+PANELS = (
+    ("hip_flexion", "hip flexion", "deg"),
+    ("knee_flexion", "knee flexion", "deg"),
+    ("ankle_dorsiflexion", "ankle dorsiflexion", "deg"),
+    ("vgrf", "vertical GRF of that foot", "body + box weights"),
+)
+CYCLE_POINTS = 201
+
+
+@lru_cache(maxsize=1)
+def normal_walking() -> dict[str, np.ndarray]:
+    """The reference band: {'cycle_percent': (51,), '<key>_mean', '<key>_sd' for the PANELS
+    keys}; angles in deg, the vertical GRF in body weights."""
+    text = files("deliversim.viz").joinpath("data", REFERENCE_FILE).read_text()
+    lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    header = lines[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    out = {"cycle_percent": data[:, 0]}
+    for col, name in enumerate(header[1:], start=1):
+        key = name.replace("_deg", "").replace("_bw", "")
+        out[key] = data[:, col]
+    return out
+
+
+def _landing_side(motion: Motion, rows: np.ndarray) -> str:
+    """The foot that lands at the start of the step: the one still loaded at its end."""
+    fz = motion.f_contact[rows[-len(rows) // 10 :]]
+    right, left = fz[:, 1:6:2].sum(), fz[:, 7:12:2].sum()
+    return "r" if right >= left else "l"
+
+
+def stride(motion: Motion, step_duration: float) -> dict[str, np.ndarray] | None:
+    """One gait cycle of the landing leg of the first carrying step (None without a carry
+    phase): {'cycle_percent', 'hip_flexion', 'knee_flexion', 'ankle_dorsiflexion' (deg),
+    'vgrf' (body + box weights)}, each (CYCLE_POINTS,), and 'side' ('r' or 'l')."""
+    carry = np.flatnonzero(motion.phase == "carry")
+    if carry.size == 0:
+        return None
+    t0 = motion.time[carry[0]]
+    rows = carry[motion.time[carry] <= t0 + step_duration + 1e-9]
+    side = _landing_side(motion, rows)
+    other = "l" if side == "r" else "r"
+    t = motion.time[rows] - t0
+    half = np.linspace(0.0, step_duration, (CYCLE_POINTS + 1) // 2)
+    weight = (motion.skeleton.total_mass + float(np.max(motion.box_mass))) * motion.skeleton.gravity
+
+    def leg(s: str) -> dict[str, np.ndarray]:
+        q = motion.q[rows]
+        col = {j: DOF_NAMES.index(f"{j}_{s}") for j in ("hip", "knee", "ankle")}
+        foot = slice(1, 6, 2) if s == "r" else slice(7, 12, 2)
+        values = {
+            "hip_flexion": -np.degrees(q[:, col["hip"]]),  # negative hip swings the thigh forward
+            "knee_flexion": np.degrees(q[:, col["knee"]]),
+            "ankle_dorsiflexion": -np.degrees(q[:, col["ankle"]]),  # positive ankle: toes down
+            "vgrf": motion.f_contact[rows][:, foot].sum(axis=1) / weight,
+        }
+        return {k: np.interp(half, t, v) for k, v in values.items()}
+
+    first, second = leg(side), leg(other)
+    out = {k: np.concatenate([first[k], second[k][1:]]) for k in first}
+    out["cycle_percent"] = np.linspace(0.0, 100.0, len(out["vgrf"]))
+    out["side"] = side
+    return out
+
+
+def gait_cycle_figure(motion: Motion, step_duration: float) -> Figure | None:
+    """2 x 2 panels of the predicted gait cycle over the normal-walking band (None without a
+    carry phase)."""
+    pred = stride(motion, step_duration)
+    if pred is None:
+        return None
+    ref = normal_walking()
+    fig = Figure(figsize=(9.0, 6.2))
+    axes = fig.subplots(2, 2, sharex=True)
+    color = SIDE_COLOR[pred["side"]]
+    for ax, (key, title, unit) in zip(axes.ravel(), PANELS, strict=True):
+        m, sd = ref[f"{key}_mean"], ref[f"{key}_sd"]
+        ax.fill_between(ref["cycle_percent"], m - sd, m + sd, color="0.8", lw=0, label=REFERENCE_LABEL)
+        ax.plot(ref["cycle_percent"], m, color="0.5", lw=1.0)
+        ax.plot(pred["cycle_percent"], pred[key], color=color, lw=1.8, label="prediction")
+        ax.set_title(title, fontsize=10)
+        ax.set_ylabel(unit)
+        ax.grid(True, color="0.9", lw=0.6)
+        ax.set_xlim(0.0, 100.0)
+    for ax in axes[-1]:
+        ax.set_xlabel("gait cycle (%; 0 = heel strike)")
+    name = {"r": "right", "l": "left"}[pred["side"]]
+    fig.suptitle(f"Carrying gait cycle ({name} leg) against normal walking", fontsize=12)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fixed_margins(fig, left=0.8, right=0.25, top=0.6, bottom=0.95, hspace=0.45, wspace=0.7)
+    return fig
