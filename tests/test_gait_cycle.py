@@ -59,3 +59,22 @@ def test_the_figure_draws_band_and_prediction(step, tmp_path):
     path = tmp_path / "gait_cycle.png"
     fig.savefig(path, dpi=80)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_stride_starts_at_heel_strike_when_rows_miss_it(step):
+    """A delivery's rows lie on its 200 Hz grid, not on the phase start: the cycle still
+    starts where the landing foot touches down (its force 0), as on an aligned grid."""
+    from deliversim.tasks.dense import evaluate_phase
+
+    T = step.result.duration
+    aligned = stride(evaluate_phase(step, np.linspace(0.0, T, 901)), T)
+    shifted = stride(evaluate_phase(step, np.arange(0.0025, T, 0.005)), T)
+    assert shifted["vgrf"][0] < 0.005 and aligned["vgrf"][0] < 1e-9
+    inner = (np.abs(shifted["cycle_percent"] - 50.0) > 2.0) & (shifted["cycle_percent"] > 2.0)
+    inner &= shifted["cycle_percent"] < 98.0
+    # The forces are linear between the optimisation's samples: a 5 ms grid cuts their kinks
+    # there by up to 2.5 ms, so they may differ by the steepest slope times that.
+    slope = np.abs(np.diff(aligned["vgrf"])).max() / (T / (len(aligned["vgrf"]) // 2))
+    for key, _, unit in PANELS:
+        tol = 0.5 if unit == "deg" else 0.0025 * slope
+        np.testing.assert_allclose(shifted[key][inner], aligned[key][inner], atol=tol, err_msg=key)

@@ -76,14 +76,16 @@ def write_run(
     from deliversim.ergonomics import ergonomic_summary, write_ergonomics, write_ergonomics_figure
     from deliversim.viz import write_figures
     from deliversim.viz.background import FigureJobs
+    from deliversim.viz.gait_cycle import write_gait_cycle
 
     out = Path(out)
     moves: list[tuple[Path, Path]] = []
     with atomic_dir(out) as tmp:
         # The figures are drawn in child processes beside the rest (deliversim.viz.background).
         figures = FigureJobs()
-        step = summary_dict.get("phases", {}).get("carry", {}).get("duration_s")
-        figures.submit(write_figures, motion, tmp / "figures", time_axis="real", step_duration=step)
+        figures.submit(write_figures, motion, tmp / "figures", time_axis="real")
+        step = summary_dict.get("phases", {}).get("carry", {}).get("duration_s")  # one carrying step
+        figures.submit(write_gait_cycle, motion, step, tmp / "figures")
         if len(motion.phases) > 1:
             figures.submit(write_figures, motion, tmp / "figures" / "phase_axis", time_axis="phase")
         ergo = ergonomic_summary(motion, niosh)

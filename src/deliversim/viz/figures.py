@@ -227,15 +227,13 @@ def stick_figure(motion: Motion, n: int = 9) -> Figure:
 
 
 def write_figures(motion: Motion, out_dir: str | Path, compare: dict | None = None, *,
-                  time_axis: str = "real", dpi: int = DPI, step_duration: float | None = None) -> dict[str, Path]:
-    """Write motion.png, joint_angles.png, joint_torques.png, grf.png into out_dir, and
-    gait_cycle.png (deliversim.viz.gait_cycle) when step_duration (s, one carrying step) is
-    given and the motion has a carry phase.
+                  time_axis: str = "real", dpi: int = DPI) -> dict[str, Path]:
+    """Write motion.png, joint_angles.png, joint_torques.png, grf.png into out_dir.
 
     compare: a MuJoCo replay trace (format in deliversim.viz.trace), overlaid dashed on
     the angle, torque and GRF figures; None for the prediction alone.
     time_axis: 'real' (s) or 'phase' (each phase an equal share of the axis, %).
-    Returns {'motion' | 'joint_angles' | 'joint_torques' | 'grf' [| 'gait_cycle']: path}.
+    Returns {'motion' | 'joint_angles' | 'joint_torques' | 'grf': path}.
     """
     check_time_axis(time_axis)
     trace = None if compare is None else check_trace(compare)
@@ -247,12 +245,6 @@ def write_figures(motion: Motion, out_dir: str | Path, compare: dict | None = No
         "joint_torques": joint_torque_figure(motion, time_axis, trace),
         "grf": grf_figure(motion, time_axis, trace),
     }
-    if step_duration is not None:
-        from deliversim.viz.gait_cycle import gait_cycle_figure
-
-        gait = gait_cycle_figure(motion, step_duration)
-        if gait is not None:
-            figs["gait_cycle"] = gait
     paths = {}
     for name, fig in figs.items():
         paths[name] = out / f"{name}.png"

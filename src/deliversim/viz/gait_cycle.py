@@ -13,13 +13,14 @@ from __future__ import annotations
 
 from functools import lru_cache
 from importlib.resources import files
+from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from deliversim.model.skeleton import DOF_NAMES
 from deliversim.motion.motion import Motion
-from deliversim.viz.figures import fixed_margins
+from deliversim.viz.figures import DPI, fixed_margins
 from deliversim.viz.style import SIDE_COLOR
 
 REFERENCE_FILE = "normal_walking.csv"
@@ -49,11 +50,21 @@ def normal_walking() -> dict[str, np.ndarray]:
     return out
 
 
-def _landing_side(motion: Motion, rows: np.ndarray) -> str:
-    """The foot that lands at the start of the step: the one still loaded at its end."""
-    fz = motion.f_contact[rows[-len(rows) // 10 :]]
-    right, left = fz[:, 1:6:2].sum(), fz[:, 7:12:2].sum()
-    return "r" if right >= left else "l"
+def _foot_fz(motion: Motion, side: str) -> np.ndarray:
+    """(N,) vertical force on one foot (N)."""
+    return motion.f_contact[:, slice(1, 6, 2) if side == "r" else slice(7, 12, 2)].sum(axis=1)
+
+
+def _heel_strike(motion: Motion, first: int, side: str) -> float:
+    """Time (s) the landing foot touches down at the start of the carry phase. The output
+    rows need not fall on it (the 200 Hz grid of a delivery); the contact forces are linear
+    between the optimisation's samples and start from 0, so it is where the force's line
+    through the first two rows of the phase crosses 0 (at most one row earlier)."""
+    fz, t = _foot_fz(motion, side)[first : first + 2], motion.time[first : first + 2]
+    if len(t) < 2 or fz[0] <= 0.0 or fz[1] <= fz[0]:
+        return float(t[0])
+    t_hs = t[0] - fz[0] * (t[1] - t[0]) / (fz[1] - fz[0])
+    return float(max(t_hs, t[0] - (t[1] - t[0])))
 
 
 def stride(motion: Motion, step_duration: float) -> dict[str, np.ndarray] | None:
@@ -63,28 +74,41 @@ def stride(motion: Motion, step_duration: float) -> dict[str, np.ndarray] | None
     carry = np.flatnonzero(motion.phase == "carry")
     if carry.size == 0:
         return None
-    t0 = motion.time[carry[0]]
-    rows = carry[motion.time[carry] <= t0 + step_duration + 1e-9]
-    side = _landing_side(motion, rows)
+    first = int(carry[0])
+    end = motion.time[first] + step_duration
+    step_rows = carry[motion.time[carry] <= end]
+    last = step_rows[-max(len(step_rows) // 10, 1) :]  # the landing foot is still loaded at the end
+    side = "r" if _foot_fz(motion, "r")[last].sum() >= _foot_fz(motion, "l")[last].sum() else "l"
     other = "l" if side == "r" else "r"
+    t0 = _heel_strike(motion, first, side)
+    rows = np.arange(max(first - 1, 0), min(int(step_rows[-1]) + 2, len(motion.time)))
     t = motion.time[rows] - t0
     half = np.linspace(0.0, step_duration, (CYCLE_POINTS + 1) // 2)
     weight = (motion.skeleton.total_mass + float(np.max(motion.box_mass))) * motion.skeleton.gravity
 
-    def leg(s: str) -> dict[str, np.ndarray]:
+    def leg(s: str, landing: bool) -> dict[str, np.ndarray]:
         q = motion.q[rows]
         col = {j: DOF_NAMES.index(f"{j}_{s}") for j in ("hip", "knee", "ankle")}
-        foot = slice(1, 6, 2) if s == "r" else slice(7, 12, 2)
-        values = {
+        angles = {
             "hip_flexion": -np.degrees(q[:, col["hip"]]),  # negative hip swings the thigh forward
             "knee_flexion": np.degrees(q[:, col["knee"]]),
             "ankle_dorsiflexion": -np.degrees(q[:, col["ankle"]]),  # positive ankle: toes down
-            "vgrf": motion.f_contact[rows][:, foot].sum(axis=1) / weight,
         }
-        return {k: np.interp(half, t, v) for k, v in values.items()}
+        out = {k: np.interp(half, t, v) for k, v in angles.items()}  # smooth: linear between rows
+        # The forces kink where a foot lands (0 before, linear after), so they are interpolated
+        # on one side of it only: the landing foot from its touch-down (0 N) on, the other foot
+        # up to the step's end (it swings there and lands at the end).
+        fz = _foot_fz(motion, s)[rows] / weight
+        if landing:
+            after = (t > 0.0) & np.isin(rows, carry)
+            out["vgrf"] = np.interp(half, np.concatenate([[0.0], t[after]]), np.concatenate([[0.0], fz[after]]))
+        else:
+            before = t <= step_duration + 1e-9
+            out["vgrf"] = np.interp(half, t[before], fz[before])
+        return out
 
-    first, second = leg(side), leg(other)
-    out = {k: np.concatenate([first[k], second[k][1:]]) for k in first}
+    first_half, second_half = leg(side, True), leg(other, False)
+    out = {k: np.concatenate([first_half[k], second_half[k][1:]]) for k in first_half}
     out["cycle_percent"] = np.linspace(0.0, 100.0, len(out["vgrf"]))
     out["side"] = side
     return out
@@ -117,3 +141,15 @@ def gait_cycle_figure(motion: Motion, step_duration: float) -> Figure | None:
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fixed_margins(fig, left=0.8, right=0.25, top=0.6, bottom=0.95, hspace=0.45, wspace=0.7)
     return fig
+
+
+def write_gait_cycle(motion: Motion, step_duration: float | None, out_dir: str | Path, dpi: int = DPI) -> Path | None:
+    """Write out_dir/gait_cycle.png when the motion has a carry phase and step_duration (s,
+    one carrying step) is known; returns its path (None: nothing written)."""
+    fig = None if step_duration is None else gait_cycle_figure(motion, step_duration)
+    if fig is None:
+        return None
+    path = Path(out_dir) / "gait_cycle.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path
