@@ -58,14 +58,10 @@ def test_seeded_and_cold_lift_agree(skeleton, monkeypatch):
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-4)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="two local optima since the rate penalties: from the guess 0.1497, from the neighbouring "
-    "seeds 0.1350 (docs/findings/smooth_walking.md)",
-)
 def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     """The baseline step from the automatic guess (hundreds of iterations) and from a
-    neighbouring seed (a few dozen) is the same optimum."""
+    neighbouring seed (a few dozen) is the same optimum (objective 0.1357; the baseline's
+    own stored seed sits in another, at 0.1491: docs/findings/carrying.md)."""
     seeded = solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
     assert seeded.result.start.startswith(("seed carry__", "blend of seeds")) and "80N_1.2" not in seeded.result.start
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
