@@ -1,6 +1,6 @@
 """The predicted carrying step against published normal walking, on the dense output.
 
-    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J]
+    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel]
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
 (warm-started from the seeds) and evaluates it at 1 kHz from the solution
@@ -22,7 +22,7 @@ import argparse
 import numpy as np
 
 from deliversim import load_skeleton
-from deliversim.tasks.carry import C_DISCOMFORT_CARRY, TOE_OFF, CarrySettings, solve_carry
+from deliversim.tasks.carry import C_DISCOMFORT_CARRY, LANDINGS, TOE_OFF, CarrySettings, solve_carry
 from deliversim.tasks.dense import evaluate_phase, uniform_times
 
 CASES = [(80.0, 1.0), (80.0, 1.2), (80.0, 1.4), (160.0, 1.2)]
@@ -71,7 +71,7 @@ def gait_table(skel, outcome) -> dict[str, float]:
     fz_r = m.f_contact[:, 1:6:2].sum(axis=1) / weight
     fz_l = m.f_contact[:, 7:12:2].sum(axis=1) / weight
     stance = np.concatenate([fz_r, fz_l[s <= TOE_OFF]])
-    n1 = int(np.sum(s < 0.5))
+    n1 = len(stance) // 2  # the peaks: one in each half of stance, the trough between them
     i1 = int(np.argmax(stance[:n1]))
     i2 = n1 + int(np.argmax(stance[n1:]))
     first_half = s <= 0.5 * (1 + TOE_OFF)
@@ -98,13 +98,15 @@ def _digits(key: str) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--discomfort", type=float, default=C_DISCOMFORT_CARRY, help="c_j of the carrying step")
+    ap.add_argument("--landing", choices=LANDINGS, default="flat", help="touch-down: flat (thesis) or on the heel")
     args = ap.parse_args()
     skel = load_skeleton()
     width = 12
     print(f"{'case':<24}" + "".join(f"{k:>{width}}" for k in NORMAL))
     print(f"{'normal walking':<24}" + "".join(f"{v:>{width}}" for v in NORMAL.values()))
     for weight, speed in CASES:
-        o = solve_carry(skel, CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort))
+        settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing)
+        o = solve_carry(skel, settings)
         t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"
         cells = "".join(f"{t[k]:{width}.{_digits(k)}f}" for k in NORMAL)

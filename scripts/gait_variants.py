@@ -4,7 +4,8 @@
 
 VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener & Edrich's
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
-20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF). Each
+20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF),
+'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up). Each
 is solved for 80 N at 1.2 m/s from the stored seed, and again after a detour through a
 straight stance knee (capped at 20 deg, then released), and printed as the gait table of
 scripts/gait_kinematics.py with the objective and effort. Results:
@@ -28,8 +29,8 @@ from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
 
 
 def _variant(base, numerics, name: str):
-    """(skeleton, numerics) of a variant; sets carry.HEEL_OFF as a side effect."""
-    skel, carry.HEEL_OFF = base, HEEL_OFF
+    """(skeleton, numerics, heel landing) of a variant; sets carry.HEEL_OFF as a side effect."""
+    skel, carry.HEEL_OFF, heel = base, HEEL_OFF, False
     for change in name.split("+"):
         if change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
@@ -37,12 +38,14 @@ def _variant(base, numerics, name: str):
             lower = base.q_lower.copy()
             lower[[8, 12]] = -np.radians(float(change[5:]))
             skel = dataclasses.replace(base, q_lower=lower)
+        elif change == "heellanding":
+            heel = True
         elif change.startswith("heel"):
             carry.HEEL_OFF = float(change[4:])
         elif change != "thesis":
             raise SystemExit(f"gait_variants: unknown change {change!r}")
     carry.carry_problem.cache_clear()
-    return skel, numerics
+    return skel, numerics, heel
 
 
 HEEL_OFF = carry.HEEL_OFF
@@ -61,8 +64,8 @@ def main() -> None:
     print(f"{'variant, start':<44}{'objective':>10}{'effort':>8}" + "".join(f"{k:>12}" for k in keys))
     print(f"{'normal walking':<62}" + "".join(f"{NORMAL[k]:>12}" for k in keys))
     for name in args.variants:
-        skel, numerics = _variant(base, settings.numerics, name)
-        pb = carry.carry_problem(skel, numerics)
+        skel, numerics, heel = _variant(base, settings.numerics, name)
+        pb = carry.carry_problem(skel, numerics, heel)
         for start, caps in (("seed", (carry.NO_CAP,)), ("via 20 deg knee", (np.radians(20.0), carry.NO_CAP))):
             params, x, label = dict(seed.params), seed.result.x, f"{name}, {start}"
             for cap in caps:

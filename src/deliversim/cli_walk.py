@@ -51,7 +51,7 @@ def _run(args, kind: str) -> int:
     return validation_exit(out, args.validate)
 
 
-CARRY_KEYS = ("speed", "weight", "step_length", "discomfort")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -82,6 +82,13 @@ def add_walk_parsers(sub, add_outputs) -> None:
     c = sub.add_parser("carry", help="predict carrying steps (one step solved, the others mirrored)")
     _walk_options(c, store)
     c.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [carry], [numerics]; options win")
+    c.add_argument(
+        "--landing",
+        choices=("flat", "heel"),
+        default="flat",
+        help="touch-down: flat, as in the thesis (default), or on the heel with the toes up, rolling down to flat",
+        **store,
+    )
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
     c.set_defaults(func=lambda a: _run(a, "carry"))

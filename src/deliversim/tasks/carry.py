@@ -20,7 +20,7 @@ flexes ~42 deg in loading): docs/findings/carrying.md.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -60,6 +60,8 @@ STEP_RANGE = (0.2, 1.0)  # m, step length (the default is 0.24 m at 0.3 m/s)
 # steps/min; the default step at the walk-run transition (~1.95 m/s here) is a cadence of 163
 CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
+HEEL_ROCKER_END = 0.2  # fraction of the step: a heel landing rolls down to the flat foot by then
+LANDINGS = ("flat", "heel")  # the thesis's flat touch-down; on the heel, toes up (docs/findings/carrying.md)
 CARRY_SAMPLES = 21  # constraint samples of a step, 2 per knot interval (docs/findings/smooth_walking.md)
 FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
 TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
@@ -116,12 +118,15 @@ def carry_numerics() -> Numerics:
 @dataclass(frozen=True)
 class CarrySettings:
     """One carrying step: speed (m/s), step length (m; None = default_step_length), box
-    weight (N), discomfort = c_j, the weight of the legs' joint discomfort (0: effort only)."""
+    weight (N), discomfort = c_j, the weight of the legs' joint discomfort (0: effort only),
+    landing: 'flat' (the thesis's flat touch-down) or 'heel' (on the heel, toes up, rolling
+    down to flat: carry_problem)."""
 
     speed: float = 1.2
     weight: float = 80.0
     step_length: float | None = None
     discomfort: float = C_DISCOMFORT_CARRY
+    landing: str = "flat"
     numerics: Numerics = field(default_factory=carry_numerics)
 
     @property
@@ -137,6 +142,8 @@ class CarrySettings:
         _check_range("weight", self.weight, *WEIGHT_RANGE, "N")
         _check_range("step length", self.length, *STEP_RANGE, "m")
         _check_range("discomfort weight", self.discomfort, 0.0, 10.0, "")
+        if self.landing not in LANDINGS:
+            raise UsageError(f"landing = {self.landing!r} is not one of {', '.join(LANDINGS)}")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(
@@ -189,14 +196,20 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
 
 
 @lru_cache(maxsize=4)
-def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
-    """The compiled step. Parameters: duration, box_mass, ankle_y (unused), step_length,
-    discomfort_weight (c_j), stance_knee_cap (rad: bound on the right knee's flexion while its
-    foot is flat; NO_CAP except in the first solve of a cold start)."""
+def carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool = False) -> CompiledPhase:
+    """The compiled step; heel_landing: the landing foot touches down on its heel, toes up,
+    and rolls down about it until HEEL_ROCKER_END (else flat, as in the thesis). Parameters:
+    duration, box_mass, ankle_y (unused), step_length, discomfort_weight (c_j),
+    stance_knee_cap (rad: bound on the right knee's flexion while its foot is down; NO_CAP
+    except in the first solve of a cold start)."""
     pb = walking_phase(skel, numerics)
     L = pb.param("step_length")
     c_j = pb.param("discomfort_weight")
-    right = apply_schedule(pb, "r", [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")], 0.0)
+    if heel_landing:
+        stance = [(0.0, HEEL_ROCKER_END, "heel"), (HEEL_ROCKER_END, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
+    else:
+        stance = [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
+    right = apply_schedule(pb, "r", stance, 0.0)
     left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], -L)
     pb.set_force_bounds(contact_mask(right, left))
     u0, u1, du0, du1 = end_values(pb)
@@ -238,7 +251,7 @@ def carry_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     pb.constrain("pelvis_rock", pb.C[1:, rot] - pb.C[0, rot], -PELVIS_ROCK, PELVIS_ROCK)
     trunk = pb.C[:, rot] + pb.C[:, rot + 1]  # global_rot + spine
     pb.constrain("trunk_rock", trunk[1:] - trunk[0], -TRUNK_ROCK, TRUNK_ROCK)
-    flat = [i for i in range(S) if i / (S - 1) <= HEEL_OFF]  # the right foot flat
+    flat = [i for i in range(S) if i / (S - 1) <= HEEL_OFF]  # the right foot down (flat or on its heel)
     pb.constrain("stance_knee_cap", pb.q[flat, 7] - pb.param("stance_knee_cap"), -np.inf, 0.0)
     pb.add_objective(c_j * discomfort(pb, np.zeros(14), LEG_DOFS))
     return pb.build()
@@ -319,7 +332,11 @@ def solve_carry(
     nearest; none named in exclude_seeds), falling back to the automatic kinematic guess."""
     settings.validate()
     box_mass = settings.weight / skel.gravity
-    pb = carry_problem(skel, settings.numerics)
+    if settings.landing == "heel" and x0 is None:
+        # No stored seeds for this structure: start from the flat-footed step of the same
+        # inputs (same variables; seeded), whose landing then rolls onto the heel.
+        x0 = solve_carry(skel, replace(settings, landing="flat"), exclude_seeds=exclude_seeds).extra["x"]
+    pb = carry_problem(skel, settings.numerics, settings.landing == "heel")
     L = settings.length
     params = {
         "duration": settings.duration,

@@ -22,11 +22,12 @@ import casadi as ca
 import numpy as np
 
 from deliversim.dynamics.functions import CONTACT_KEYS
-from deliversim.tasks.problem import PhaseProblem
+from deliversim.tasks.problem import PhaseProblem, check_points
 
 SWING_CLEARANCE = 0.01  # m, contact points above the floor in mid-swing (model; real toe clearance is 1-2 cm)
 NEAR_EVENT_CLEARANCE = 0.002  # m, at samples half to one knot interval from lift-off or touch-down
-LOADED = {"flat": ("heel", "ball", "toe"), "pivot": ("ball", "toe"), "swing": ()}
+HEEL_PAD = 0.002  # m, how far a rolling heel may move: the heel pad's give (it compresses ~1 cm in people)
+LOADED = {"flat": ("heel", "ball", "toe"), "pivot": ("ball", "toe"), "swing": (), "heel": ("heel",)}
 
 
 def _u(pb: PhaseProblem, name: str) -> int:
@@ -98,6 +99,9 @@ def apply_schedule(pb: PhaseProblem, side: str, schedule, ball_y) -> np.ndarray:
         inside = (pb.s >= s0 - 1e-9) & (pb.s <= s1 + 1e-9)
         for j, name in enumerate(("heel", "ball", "toe")):
             loaded[inside, j] |= name in LOADED[mode]
+        if mode == "heel":
+            _heel_rocker(pb, side, rows, inside, (s0, s1), ball_y)
+            continue
         if mode in ("flat", "pivot"):
             fix_ctrl(pb, bz, rows, 0.0)
             fix_ctrl(pb, tp, rows, 0.0)
@@ -123,6 +127,24 @@ def apply_schedule(pb: PhaseProblem, side: str, schedule, ball_y) -> np.ndarray:
                 z = pb.pos(f"{name}_{side}")[list(interior), 1]
                 pb.constrain(f"swing_clearance_{name}_{side}", z, lo, np.inf)
     return loaded
+
+
+def _heel_rocker(pb: PhaseProblem, side: str, rows, inside: np.ndarray, span, ball_y) -> None:
+    """Heel mode: the foot rolls down about its heel, which rests where it lies once the foot
+    is flat (ball at ball_y), toes up (foot pitch <= 0) and the toes in line with the foot.
+    The heel's place is nonlinear in (ball, pitch), so it holds at the samples and at the
+    check points inside span, to within the heel pad's give (HEEL_PAD)."""
+    by, bz, fp, tp = (_u(pb, f"{k}_{side}") for k in ("ball_y", "ball_z", "foot_pitch", "toe_pitch"))
+    d = -pb.skel.contact_points[(side, "heel")][1]  # m, heel behind the ball along the foot
+    pb.equal(f"heel_{side}_toes_with_foot", pb.C[list(rows), tp] - pb.C[list(rows), fp])  # MTP straight
+    bound_ctrl(pb, fp, rows, -np.inf, 0.0)
+    lay = pb.layout
+    s_mid = check_points(lay.n_samples, lay.checks_per_interval)
+    mid = np.flatnonzero((s_mid > span[0]) & (s_mid < span[1]))
+    U = ca.vertcat(ca.mtimes(ca.DM(pb.N0[np.flatnonzero(inside)]), pb.C), pb._M[list(mid), :])
+    phi = U[:, fp]
+    pb.constrain(f"heel_{side}_y", U[:, by] - (ball_y - d + d * ca.cos(phi)), -HEEL_PAD, HEEL_PAD)
+    pb.constrain(f"heel_{side}_z", U[:, bz] + d * ca.sin(phi), 0.0, HEEL_PAD)
 
 
 def contact_mask(loaded_r: np.ndarray, loaded_l: np.ndarray) -> np.ndarray:
