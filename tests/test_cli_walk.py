@@ -27,6 +27,7 @@ EXE = str(Path(sys.executable).with_name("deliversim"))
         (["deliver", "--h1", "-0.2"], "below the floor"),
         (["deliver", "--bogus"], "unrecognized"),
         (["carry", "--speed", "fast"], "invalid float"),
+        (["carry", "--landing", "toe"], "invalid choice"),
     ],
 )
 def test_bad_walking_input_is_refused(tmp_path, argv, word):
@@ -46,6 +47,8 @@ def test_bad_walking_input_is_refused(tmp_path, argv, word):
         ("carry", "[carry]\nspeed = -1.0\n", "speed"),
         ("carry", "[carry]\nsped = 1.0\n", "sped"),
         ("carry", "[numerics]\nn_ctrl = 'many'\n", "n_ctrl"),
+        ("carry", "[carry]\nlanding = 'toe'\n", "landing"),
+        ("carry", "[numerics]\npassive_moments = 'yes'\n", "passive_moments"),
         ("deliver", "[deliver]\nsteps = 0\n", "steps"),
         ("deliver", "[deliver]\nspeed = 'fast'\n", "speed"),
         ("deliver", "[lift]\nd1 = 0.5\n", "unknown table"),
