@@ -73,7 +73,7 @@ def add_walk_parsers(sub, add_outputs) -> None:
     """Register `carry` and `deliver` on the subparsers `sub` (add_outputs adds --out etc.);
     both take --config FILE.toml ([carry] or [deliver] table; typed options win)."""
     from deliversim.config import ExplicitStore, register_task_command
-    from deliversim.tasks.carry import CarrySettings
+    from deliversim.tasks.carry import LANDINGS, CarrySettings
     from deliversim.tasks.deliver import DeliverySettings
 
     register_task_command("carry", CarrySettings, CARRY_KEYS)
@@ -84,7 +84,7 @@ def add_walk_parsers(sub, add_outputs) -> None:
     c.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [carry], [numerics]; options win")
     c.add_argument(
         "--landing",
-        choices=("flat", "heel"),
+        choices=LANDINGS,
         default="flat",
         help="touch-down: flat, as in the thesis (default), or on the heel with the toes up, rolling down to flat",
         **store,

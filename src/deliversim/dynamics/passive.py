@@ -49,15 +49,11 @@ LEG_JOINTS = {side: [DOF_NAMES.index(f"{j}_{side}") for j in ("hip", "knee", "an
 def passive_torques(q, xp=np):
     """(S, 14) passive generalised forces (N m; 0 outside the legs' hip, knee, ankle) for
     (S, 14) joint angles q (rad), numpy or CasADi SX with xp=ca."""
-    if xp is np:
-        q = np.atleast_2d(q)
-        out = np.zeros_like(q, dtype=float)
-        for idx in LEG_JOINTS.values():
-            for j, m in zip(idx, leg_moments(q[:, idx[0]], q[:, idx[1]], q[:, idx[2]]), strict=True):
-                out[:, j] = m
-        return out
-    cols = [ca.SX.zeros(q.shape[0], 1) for _ in range(N_DOF)]
+    q = np.atleast_2d(q) if xp is np else q
+    zero = np.zeros(q.shape[0]) if xp is np else ca.SX.zeros(q.shape[0], 1)
+    cols = [zero] * N_DOF
     for idx in LEG_JOINTS.values():
-        for j, m in zip(idx, leg_moments(q[:, idx[0]], q[:, idx[1]], q[:, idx[2]], xp=ca), strict=True):
+        moments = leg_moments(q[:, idx[0]], q[:, idx[1]], q[:, idx[2]], xp=xp)
+        for j, m in zip(idx, moments, strict=True):
             cols[j] = m
-    return ca.horzcat(*cols)
+    return np.column_stack(cols) if xp is np else ca.horzcat(*cols)
