@@ -57,7 +57,7 @@ def test_table_has_every_case_with_its_status(first):
     # Each worker process builds the problem once: one build per worker that ran a case.
     builds = [r for r in rows if float(r["build_time_s"]) > 0]
     assert len(builds) == len({r["worker_pid"] for r in rows}) <= 2
-    assert all(float(r["build_time_s"]) > 0.5 for r in builds)
+    assert all(float(r["build_time_s"]) > 0.01 for r in builds)  # a real build (0.1-0.5 s), not a lookup
 
 
 def test_parquet_matches_csv(first):

@@ -37,6 +37,7 @@ from deliversim.dynamics.passive import passive_torques
 from deliversim.model.anthropometry import REFERENCE_STATURE
 from deliversim.model.skeleton import ACTUATED_DOFS, N_DOF, Skeleton
 from deliversim.motion.bspline import basis
+from deliversim.tasks.assembly import AssembledNLP, SampledBlock, assemble, sample_functions
 from deliversim.tasks.coordinates import MAX_LEG_EXTENSION, CoordinateMap, derivative_map, free_map
 from deliversim.tasks.progress import IterationPrinter
 from deliversim.tasks.settings import Numerics
@@ -116,6 +117,65 @@ def check_points(n_samples: int, per_interval: int) -> np.ndarray:
     return np.concatenate([s[:-1] + f * np.diff(s) for f in fractions])
 
 
+_SAMPLE_FUNCTIONS: dict[tuple, tuple[Skeleton, ca.Function, ca.Function]] = {}
+
+
+def per_sample_functions(skel: Skeleton, coords: CoordinateMap) -> tuple[ca.Function, ca.Function]:
+    """The phase's two per-sample Functions (cached per skeleton object and map):
+
+    sample: z = (u, U', U'' (n_ind each; s-derivatives), F (12, in weights), T (s),
+            box_mass (kg), ankle_y (2, m)) -> w = (q, qd, qdd, tau (14 each), leg
+            extension (2), the points' (y, z) (2 P)), SI units
+    check:  z = (u (n_ind), ankle_y (2)) -> w = (q (14), leg extension (2))
+    """
+    key = (id(skel), coords.names, coords.dependent, coords.extension_sides)
+    hit = _SAMPLE_FUNCTIONS.get(key)
+    if hit is not None and hit[0] is skel:
+        return hit[1], hit[2]
+    fns = dynamics_functions(skel)
+    n = coords.n_independent
+    z = ca.SX.sym("z", 3 * n + 2 * N_CONTACT + 4)
+    u, ud, udd = z[:n], z[n : 2 * n], z[2 * n : 3 * n]
+    f_scaled, T = z[3 * n : 3 * n + 2 * N_CONTACT], z[3 * n + 2 * N_CONTACT]
+    box_mass, ankle_y = z[3 * n + 2 * N_CONTACT + 1], z[3 * n + 2 * N_CONTACT + 2 :]
+    q, qd, qdd, ext = derivative_map(coords)(u, ud / T, udd / T**2, ankle_y)
+    weight = (skel.total_mass + box_mass) * skel.gravity
+    tau = fns.inverse_dynamics(q, qd, qdd, box_mass, f_scaled * weight, ca.DM.zeros(N_CONTACT))
+    pos = fns.point_kinematics(q, qd, qdd, box_mass)[0]
+    sample = ca.Function("sample", [z], [ca.vertcat(q, qd, qdd, tau, ext, ca.vec(pos))])
+    zc = ca.SX.sym("z", n + 2)
+    check = ca.Function("check", [zc], [ca.vertcat(*coords.function(zc[:n], zc[n:]))])
+    _SAMPLE_FUNCTIONS[key] = (skel, sample, check)
+    return sample, check
+
+
+def sample_block(pb: PhaseProblem, U, F, free_duration: bool) -> SampledBlock:
+    """The per-sample quantities at the S samples, from the lifted U and the forces F."""
+    lay, sl = pb.layout, pb.layout.slices()
+    S, n = lay.n_samples, lay.n_ind
+    sample, _ = per_sample_functions(pb.skel, pb.coords)
+    k = np.arange(S)
+    rows = [sl["U"].start + c * S + k for c in range(3 * n)]
+    rows += [sl["F"].start + c * S + k for c in range(2 * N_CONTACT)]
+    rows.append(np.full(S, sl["T"].start if free_duration else -1))
+    rows += [np.full(S, -1)] * 3
+    z_p = [None] * (3 * n + 2 * N_CONTACT)
+    z_p += [None if free_duration else ("duration", 0), ("box_mass", 0), ("ankle_y", 0), ("ankle_y", 1)]
+    fn = sample_functions(sample)
+    return SampledBlock(fn, ca.SX.sym("w", fn.n_out, S), np.array(rows), tuple(z_p))
+
+
+def check_block(pb: PhaseProblem, sl_M: slice) -> SampledBlock:
+    """The coordinate map at the check points between the samples, from the lifted M."""
+    K, n = pb.layout.n_check, pb.layout.n_ind
+    _, check = per_sample_functions(pb.skel, pb.coords)
+    k = np.arange(K)
+    rows = [sl_M.start + c * K + k for c in range(n)] + [np.full(K, -1)] * 2
+    fn = sample_functions(check)
+    z_p = (None,) * n + (("ankle_y", 0), ("ankle_y", 1))
+    return SampledBlock(fn, ca.SX.sym("w_check", fn.n_out, K), np.array(rows), z_p)
+
+
 class PhaseProblem:
     """Symbolic pieces of one phase; tasks add constraints, then call ``build``.
 
@@ -162,13 +222,15 @@ class PhaseProblem:
         n = self.coords.n_independent
         U = v["U"]
         self._spline_link = (U, [ca.DM(N0), ca.DM(N1), ca.DM(N2)], n)
-        u, ud, udd = U[:, :n], U[:, n : 2 * n] / self.T, U[:, 2 * n :] / self.T**2
-        q, qd, qdd, ext = derivative_map(self.coords).map(S)(u.T, ud.T, udd.T, self.ankle_y)
-        self.q, self.qd, self.qdd, self.leg_extension = q.T, qd.T, qdd.T, ext.T
-        zeros_m = ca.DM.zeros(N_CONTACT, S)
-        self.tau = self.fns.inverse_dynamics.map(S)(self.q.T, self.qd.T, self.qdd.T, self.box_mass, self.F.T, zeros_m).T
-        pos, _, _ = self.fns.point_kinematics.map(S)(self.q.T, self.qd.T, self.qdd.T, self.box_mass)
-        self._pos = pos  # (2, S * P), point-major blocks per sample
+        # The per-sample quantities are symbols here, the values of one per-sample function
+        # W(z_k) (deliversim.tasks.assembly: its derivatives are built once and mapped).
+        sample = sample_block(self, U, v["F"], free_duration)
+        self._blocks = [sample]
+        w = sample.symbols.T  # (S, nw)
+        self.q, self.qd, self.qdd = w[:, :N_DOF], w[:, N_DOF : 2 * N_DOF], w[:, 2 * N_DOF : 3 * N_DOF]
+        self.tau = w[:, 3 * N_DOF : 4 * N_DOF]
+        self.leg_extension = w[:, 4 * N_DOF : 4 * N_DOF + 2]
+        self._pos = w[:, 4 * N_DOF + 2 :]  # (S, 2 P): (y, z) of each point in turn
         self._g, self._lbg, self._ubg, self._gnames, self._unit = [], [], [], [], []
         self.lbx = np.full(self.layout.size, -np.inf)
         self.ubx = np.full(self.layout.size, np.inf)
@@ -186,10 +248,8 @@ class PhaseProblem:
 
     def pos(self, name: str) -> ca.SX:
         """(S, 2) SX positions of the named point at the samples."""
-        P = len(self.fns.point_names)
         i = self.fns.point_index(name)
-        cols = [k * P + i for k in range(self.num.n_samples)]
-        return self._pos[:, cols].T
+        return self._pos[:, 2 * i : 2 * i + 2]
 
     def pos_at(self, name: str, q_row) -> ca.SX:
         """(2,) SX position of a named point for one configuration q_row (1, 14)."""
@@ -272,7 +332,9 @@ class PhaseProblem:
         s_mid = check_points(lay.n_samples, lay.checks_per_interval)
         u_mid = self._M
         self.equal("spline_check", u_mid - ca.mtimes(ca.DM(basis(lay.n_ctrl, s_mid)[0]), self.C))
-        q_mid, ext_mid = cm.function.map(len(s_mid))(u_mid.T, self.ankle_y)
+        check = check_block(self, self.layout.slices()["M"])
+        self._blocks.append(check)
+        q_mid, ext_mid = check.symbols[:N_DOF, :], check.symbols[N_DOF:, :]
         if dep:
             M = len(s_mid)
             self.constrain(
@@ -330,7 +392,11 @@ class PhaseProblem:
     def build(self) -> CompiledPhase:
         names = list(self._params)
         p = ca.vertcat(*[self._params[n] for n in names]) if names else ca.SX.zeros(0)
-        nlp = {"x": self.x, "p": p, "f": self._objective, "g": ca.vertcat(*self._g)}
+        sizes = [self._params[n].shape[0] for n in names]
+        offsets = dict(zip(names, np.cumsum([0, *sizes])[:-1].tolist(), strict=True))
+        g = ca.vertcat(*self._g)
+        t0 = time.perf_counter()
+        assembled = assemble(self.x, p, self._objective, g, self._blocks, offsets)
         opts = {
             "ipopt.print_level": self.num.print_level,
             "print_time": False,
@@ -343,14 +409,18 @@ class PhaseProblem:
             "ipopt.linear_solver": "mumps",
             # An "acceptable" exit must still be feasible (our success test is <= 1e-6 N).
             "ipopt.acceptable_constr_viol_tol": self.num.constr_viol_tol * 10,
+            **assembled.derivatives,
+            # The per-sample Functions may be compiled (no derivatives of their own): no
+            # parameter multipliers, which would differentiate the NLP's graph again.
+            "calc_lam_p": False,
         }
-        self._progress = IterationPrinter(self.layout.size, nlp["g"].shape[0], p.shape[0])
+        self._progress = IterationPrinter(self.layout.size, g.shape[0], p.shape[0])
         opts["iteration_callback"] = self._progress
-        t0 = time.perf_counter()
-        solver = ca.nlpsol("phase", "ipopt", nlp, opts)
+        solver = ca.nlpsol("phase", "ipopt", assembled.nlp, opts)
         build_time = time.perf_counter() - t0
-        g_fn = ca.Function("g", [self.x, p], [nlp["g"], ca.vertcat(*self._unit)])
-        out_fn = ca.Function("out", [self.x, p], [self.q, self.qd, self.qdd, self.tau, self.F, self.T, self.effort])
+        g_fn = assembled.function("g", [g, ca.vertcat(*self._unit)])
+        out_fn = assembled.function("out", [self.q, self.qd, self.qdd, self.tau, self.F, self.T, self.effort])
+        nlp = assembled.nlp
         return CompiledPhase(
             solver,
             nlp,
@@ -369,6 +439,7 @@ class PhaseProblem:
             self.coords,
             self._progress,
             self.skel.stature / REFERENCE_STATURE,
+            assembled,
         )
 
 
@@ -435,6 +506,7 @@ class CompiledPhase:
     # The body's stature over the thesis's (deliversim.model.body): the stored seeds, solved
     # for the thesis's body, are made geometrically similar by it (tasks.seeds.similar_start).
     length_scale: float = 1.0
+    assembled: AssembledNLP | None = None  # the cheap expressions and per-sample blocks behind nlp
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None
@@ -442,12 +514,7 @@ class CompiledPhase:
     @property
     def warm_solver(self) -> ca.Function:
         if self._warm_solver is None:
-            derivatives = {
-                "hess_lag": self.solver.get_function("nlp_hess_l"),
-                "jac_g": self.solver.get_function("nlp_jac_g"),
-                "grad_f": self.solver.get_function("nlp_grad_f"),
-            }
-            opts = {**self.options, **WARM_START_OPTIONS, **derivatives}
+            opts = {**self.options, **WARM_START_OPTIONS}  # the same derivative Functions
             self._warm_solver = ca.nlpsol("phase_warm", "ipopt", self.nlp, opts)
         return self._warm_solver
 
