@@ -3,6 +3,9 @@
     .venv/bin/python scripts/bench_end_to_end.py [--repeat 1] [--skip-cold]
 
 Runs, each in a fresh process as a user would (wall time from start to exit):
+  - the first run ever: the main job (`deliver --validate --rerun --video`) with an empty
+    cache folder (DELIVERSIM_CACHE), so that it compiles the per-sample derivatives and the
+    replay loop (deliversim.tasks.compiled);
   - `deliversim lift` (baseline lift), a warm-up run first;
   - `deliversim deliver` at the defaults;
   - `deliversim deliver --validate --rerun R --video V` (the README's main job);
@@ -12,7 +15,9 @@ For each: wall, and from summary.json the build (CasADi/IPOPT set-up) and solve 
 the rest is imports, figures, report and files. The lift is set beside the bioptim anchor
 of issue 17 (827 s for the same baseline lift, median of three, measured on this machine
 by an earlier session). The sweep benchmark is scripts/bench_sweep.py.
-Targets (issue 17): deliver <= 10 s, with validation, Rerun and video <= 20 s, lift <= 3 s.
+Targets (issue 17): deliver <= 10 s, with validation, Rerun and video <= 20 s, lift <= 3 s,
+the first run ever <= 90 s, a lift from the automatic guess < 1 s of solve, the cold
+delivery <= 120 s of solve.
 """
 
 from __future__ import annotations
@@ -50,15 +55,20 @@ def main() -> None:
     print(f"deliversim end-to-end benchmark; {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
-        run(["lift"], d / "warmup")
+        main_job = ["deliver", "--validate", "--rerun", str(d / "r.rrd"), "--video", str(d / "v.mp4")]
+        first = [("first run ever (empty cache)", main_job, {"DELIVERSIM_CACHE": str(d / "empty-cache")})]
         cases = [("deliversim lift", ["lift"], None),
                  ("deliversim deliver", ["deliver"], None),
-                 ("deliver --validate --rerun --video", ["deliver", "--validate", "--rerun", str(d / "r.rrd"),
-                                                         "--video", str(d / "v.mp4")], None),
+                 ("deliver --validate --rerun --video", main_job, None),
                  ("lift, no seeds", ["lift"], {"DELIVERSIM_SEEDS": "0"})]
         if not a.skip_cold:
             cases.append(("deliver, no seeds", ["deliver"], {"DELIVERSIM_SEEDS": "0"}))
         print(f"{'command':<38} {'wall s':>8} {'build s':>8} {'solve s':>8} {'rest s':>8}")
+        for label, args, env in first:
+            r = run(args, d / "first", env)
+            rest = r["wall"] - r["build"] - r["solve"]
+            print(f"{label:<38} {r['wall']:8.1f} {r['build']:8.1f} {r['solve']:8.2f} {rest:8.1f}")
+        run(["lift"], d / "warmup")
         for label, args, env in cases:
             rs = [run(args, d / f"{label.replace(' ', '_')}_{k}", env) for k in range(a.repeat)]
             w, b, s = (statistics.median(r[k] for r in rs) for k in ("wall", "build", "solve"))

@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from deliversim.tasks.carry import carry_problem, carry_numerics
+from deliversim.tasks.carry import carry_numerics, carry_problem
 from deliversim.tasks.lift import lift_problem
 from deliversim.tasks.settings import Numerics
 

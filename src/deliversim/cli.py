@@ -48,6 +48,23 @@ def _cmd_validate(args) -> int:
     return 0 if report["passed"] else 1
 
 
+def _cmd_cache(args) -> int:
+    from deliversim.cache import cache_dir, clear_cache
+
+    d = cache_dir()
+    if args.action == "clear":
+        n = sum(1 for f in d.rglob("*") if f.is_file()) if d.exists() else 0
+        clear_cache()
+        print(f"cleared {d} ({n} files)")
+        return 0
+    files = sorted(f for f in d.rglob("*") if f.is_file()) if d.exists() else []
+    size = sum(f.stat().st_size for f in files) / 1e6
+    print(f"{d}: {len(files)} files, {size:.1f} MB (DELIVERSIM_CACHE moves it)")
+    for f in files:
+        print(f"  {f.relative_to(d)}  {f.stat().st_size / 1e3:.0f} kB")
+    return 0
+
+
 def _cmd_lift(args) -> int:
     from deliversim.config import resolve_run_config
     from deliversim.jobs import check_outputs, finish_run, validation_exit
@@ -106,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument("run_dir", metavar="RUN_DIR", help="output folder of a run (holds trajectory.csv)")
     v.set_defaults(func=_cmd_validate)
+    k = sub.add_parser(
+        "cache", help="show or clear the per-user cache of compiled derivatives and replay loop (rebuilt when needed)"
+    )
+    k.add_argument("action", choices=("show", "clear"), nargs="?", default="show")
+    k.set_defaults(func=_cmd_cache)
     for name, defaults, text in (
         ("lift", {"d1": 0.5, "h1": 0.3, "d2": 0.2, "h2": 1.0}, "predict a lift (thesis baseline by default)"),
         ("unload", UNLOAD_DEFAULTS, "predict an unload: from holding the box to putting it down"),

@@ -166,7 +166,9 @@ def assemble(x: ca.SX, p: ca.SX, f, g, blocks: list[SampledBlock], p_offsets: di
     cheap_hess = ca.Function(
         "cheap_hess",
         [x, wv, p, sigma, lam],
-        [ca.jacobian(phi_x, x), ca.jacobian(phi_x, wv), ca.jacobian(phi_w, wv), phi_w],
+        # hessian() colours symmetrically: 0.1 s where jacobian(phi_x, x) took 2.6 s (the
+        # duration's dense row and column in a transition)
+        [ca.hessian(phi, x)[0], ca.jacobian(phi_x, wv), ca.hessian(phi, wv)[0], phi_w],
     )
 
     X, P = ca.MX.sym("x", nx), ca.MX.sym("p", p.shape[0])

@@ -80,9 +80,11 @@ PELVIS_ROCK = np.radians(2.0)
 # rad, the same for the trunk's absolute pitch (pelvis + spine; ~3 deg a stride,
 # Thorstensson et al. 1984); without it the trunk whips at heel strike (findings/carrying.md).
 TRUNK_ROCK = np.radians(2.5)
-# rad, the cold start solves with the stance knee capped here first, then releases the cap
-# (primal and dual); straight from the guess IPOPT does not converge (findings/carrying.md).
-COLD_STANCE_KNEE_CAP = np.radians(30.0)
+# rad, the cold start solves with the stance knee capped first, then releases the cap (primal
+# and dual); straight from the guess IPOPT does not converge. Once from each cap, keeping the
+# lowest optimum: the step has several, and which one a single cap reaches changes with
+# round-off (docs/findings/carrying.md).
+COLD_STANCE_KNEE_CAPS = (np.radians(30.0), np.radians(40.0))
 NO_CAP = np.pi  # beyond the knee's range (120 deg): the constraint is inactive
 
 
@@ -361,27 +363,38 @@ def solve_carry(
     if x0 is not None:
         r = pb.solve(params, x0)
     else:
-        first = []
-
-        def capped(p: CompiledPhase):
-            """The kinematic guess, solved on p with the stance knee capped
-            (COLD_STANCE_KNEE_CAP): (x, multipliers) of that solve, or the kinematic x."""
-            x_kin = _carry_guess(skel, p, L, box_mass)
-            c = p.solve(params | {"stance_knee_cap": COLD_STANCE_KNEE_CAP}, x_kin, start="guess")
-            first.append(c)
-            return (c.x, (c.lam_x, c.lam_g)) if c.success else x_kin
-
         coarse = coarse_numerics(settings.numerics)
 
         def build_coarse():
             return carry_problem(skel, coarse)
 
-        r = solve_from_seed_or_guess("carry", pb, params, coarse_first(pb, build_coarse, params, capped, first),
-                                     exclude_seeds)
-        if first:
-            what = f"the stance knee capped at {np.degrees(COLD_STANCE_KNEE_CAP):.0f} deg"
+        def from_guess(cap: float):
+            """Solved from the kinematic guess through the stance knee capped at cap: the
+            result and the first (capped) solve, None when a seed started it instead."""
+            first = []
+
+            def capped(p: CompiledPhase):
+                """The kinematic guess, solved on p with the stance knee capped: (x,
+                multipliers) of that solve, or the kinematic x."""
+                x_kin = _carry_guess(skel, p, L, box_mass)
+                c = p.solve(params | {"stance_knee_cap": cap}, x_kin, start="guess")
+                first.append(c)
+                return (c.x, (c.lam_x, c.lam_g)) if c.success else x_kin
+
+            guess = coarse_first(pb, build_coarse, params, capped, first)
+            r = solve_from_seed_or_guess("carry", pb, params, guess, exclude_seeds)
+            if not first:
+                return r, None
+            what = f"the stance knee capped at {np.degrees(cap):.0f} deg"
             finer = coarse.n_samples < pb.layout.n_samples
-            r = with_first_solve(r, first[-1], what + (f", on {coarse.n_samples} samples" if finer else ""))
+            return with_first_solve(r, first[-1], what + (f", on {coarse.n_samples} samples" if finer else "")), cap
+
+        r, cap = from_guess(COLD_STANCE_KNEE_CAPS[0])
+        if cap is not None:  # cold: the lowest optimum of the caps (a multi-start)
+            tried = [r] + [from_guess(c)[0] for c in COLD_STANCE_KNEE_CAPS[1:]]
+            ok = [t for t in tried if t.success] or tried
+            r = min(ok, key=lambda t: t.objective)
+            r = replace(r, iterations=sum(t.iterations for t in tried), wall_time=sum(t.wall_time for t in tried))
     if not r.success:
         raise SolveFailedError("carry", r)
     out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry", pb, params)
