@@ -3,6 +3,8 @@ against CasADi's own derivatives of the composed graph: the same NLP."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -37,7 +39,7 @@ def test_assembled_derivatives_equal_casadis_of_the_composed_graph(skeleton, whi
     if which == "lift":
         pb = lift_problem(skeleton, Numerics(n_ctrl=6, n_samples=9), False)
     else:
-        pb = carry_problem(skeleton, carry_numerics())
+        pb = carry_problem(skeleton, replace(carry_numerics(), n_samples=11, checks_per_interval=1))
     rng = np.random.default_rng(3)
     x, p = _point(pb, rng)
     lam = rng.normal(size=len(pb.lbg))

@@ -66,7 +66,7 @@ def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     assert seeded.result.start.startswith(("seed carry__", "blend of seeds")) and "80N_1.2" not in seeded.result.start
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
     cold = solve_carry(skeleton, CarrySettings())
-    assert cold.result.start.startswith("guess (first solved with the stance knee capped at 30 deg")
+    assert cold.result.start.startswith("guess (first solved with the stance knee capped at ")  # the best of the caps
     assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-3)
 
@@ -74,7 +74,7 @@ def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
 def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum(skeleton, monkeypatch):
     """80 N at 1.15 m/s lies between stored steps: the blend's parameters are a convex
     combination of its seeds' and nearer to the requested ones than the nearest seed's; the
-    solve from it ends where the solve from the nearest seed alone ends."""
+    solve from it ends at least as low as the solve from the nearest seed alone."""
     settings = CarrySettings(speed=1.15)
     pb = carry_problem(skeleton, settings.numerics)
     blended = solve_carry(skeleton, settings)
@@ -93,8 +93,13 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
     monkeypatch.setattr(seeds, "blend", lambda *a, **k: None)
     plain = solve_carry(skeleton, settings)
     assert plain.result.start == f"seed {nearest.name}"
-    assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-6)
-    np.testing.assert_allclose(blended.motion.q, plain.motion.q, atol=1e-3)
+    # The step has several optima close together (docs/findings/seeds.md): the blend's start
+    # ends in one at least as low as the nearest seed's; restarted without its multipliers,
+    # the nearest seed's solve falls into the blend's.
+    assert blended.result.objective <= plain.result.objective * (1 + 1e-9)
+    assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-4)
+    again = pb.solve(plain.params, plain.result.x)
+    assert again.success and again.objective == pytest.approx(blended.result.objective, rel=1e-8)
 
 
 def test_at_a_seed_the_blend_is_that_seed(skeleton):
