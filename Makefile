@@ -2,7 +2,7 @@
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-APT_PKGS := libegl1 libopengl0 libgl1-mesa-dri
+APT_PKGS := libegl1 libopengl0 libgl1-mesa-dri gcc libc6-dev
 
 .PHONY: run test lint slow setup
 

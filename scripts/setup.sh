@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what deliversim needs on a fresh Debian machine: the GL libraries for off-screen
-# rendering (EGL with Mesa), a C compiler (the replay's compiled loop) and a virtual environment
+# rendering (EGL with Mesa), a C compiler (the compiled derivatives and replay loop) and a virtual environment
 # with the pinned Python packages.
 set -euo pipefail
 apt_pkgs=${1:-"libegl1 libopengl0 libgl1-mesa-dri gcc libc6-dev"}

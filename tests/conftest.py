@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import mujoco
@@ -10,6 +11,12 @@ import pytest
 
 import deliversim
 from deliversim.dynamics import dynamics_functions
+
+# The suite runs the per-sample Functions in CasADi's virtual machine: compiling them
+# (deliversim.tasks.compiled) gives the same solutions bit for bit, and on a fresh machine
+# the background builds for every body the tests use would compete with the tests for the
+# cores. tests/test_compiled.py compiles for real, with its own cache folders.
+os.environ.setdefault("DELIVERSIM_COMPILE", "0")
 
 REPO = Path(__file__).resolve().parents[1]
 MJCF_SCENE = REPO / "mjcf" / "deliversim_skeleton" / "scene.xml"

@@ -100,7 +100,9 @@ def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_
     assert recorded["carry"]["box_position"]["top_below_chin_m"] >= -1e-6  # where the box sits, per phase
     for name in ("motion.png", "joint_angles.png", "joint_torques.png", "grf.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
-        assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
+        if name != "motion.png":  # the stick figure has no time axis: drawn once
+            assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
+    assert not (out / "figures" / "phase_axis" / "motion.png").exists()
     assert (out / "figures" / "gait_cycle.png").stat().st_size > 10_000  # against normal walking
 
 

@@ -31,7 +31,7 @@ def test_children_write_the_same_pngs_as_the_caller(lift, tmp_path, monkeypatch)
     write_figures(lift, tmp_path / "here" / "real", time_axis="real")
     write_figures(lift, tmp_path / "here" / "phase", time_axis="phase")
     forked, here = _files(tmp_path / "forked"), _files(tmp_path / "here")
-    assert len(forked) == 8 and forked == here  # byte for byte
+    assert len(forked) == 7 and forked == here  # byte for byte (the stick figure only on the real axis)
 
 
 def _fail(path: Path) -> None:

@@ -62,7 +62,9 @@ CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
 HEEL_ROCKER_END = 0.2  # fraction of the step: a heel landing rolls down to the flat foot by then
 LANDINGS = ("flat", "heel")  # the thesis's flat touch-down; on the heel, toes up (docs/findings/carrying.md)
-CARRY_SAMPLES = 21  # constraint samples of a step, 2 per knot interval (docs/findings/smooth_walking.md)
+# Constraint samples of a step (and of the stop): 4 per knot interval, the root residual
+# between them within ~3 % of the weight; 2 gave up to 11 % (docs/findings/smooth_walking.md)
+CARRY_SAMPLES = 41
 FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
 TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
@@ -100,8 +102,8 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 def carry_numerics() -> Numerics:
     """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), CARRY_SAMPLES
     samples, force and torque rates penalised. Six samples per knot interval keep the root
-    residual between samples within 1 % of the weight, two (the default, for build time,
-    memory and speed) within ~6 % (docs/findings/smooth_walking.md).
+    residual between samples within ~1 % of the weight, four (the default, for speed)
+    within ~3 % (docs/findings/smooth_walking.md).
 
     Force regularisation 1e-2 (1e-4 for the lift): double support leaves the split between
     the feet flatter (docs/findings/carrying.md). The legs are checked against

@@ -38,7 +38,7 @@ from deliversim.tasks.carry import (
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
-from deliversim.tasks.problem import SolveResult
+from deliversim.tasks.problem import CompiledPhase, SolveResult
 from deliversim.tasks.refine import coarse_first, coarse_numerics
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import LiftSettings
@@ -245,16 +245,15 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
     held_first = []
 
     def held(p):
-        """The kinematic guess solved on p with the first step held at FIRST_STEP_GUESS
-        (released from there, primal and dual: from the guess the free first step is
-        infeasible for IPOPT), or the kinematic x if that failed."""
+        """The kinematic guess solved on p with the first step held at FIRST_STEP_GUESS and
+        the box-below-chin rows released (docs/findings/carrying.md); released from there,
+        primal and dual (from the guess the free first step is infeasible for IPOPT), or the
+        kinematic x if that failed."""
         x_kin = walking_guess(skel, p, u_start, u_guess, feet1, (0.0, 0.0), 1.6, (FIRST_STEP_GUESS,))
         lbx, ubx = p.lbx.copy(), p.ubx.copy()
         k = first_step_index(p)
         lbx[k] = ubx[k] = FIRST_STEP_GUESS
-        ubg = p.ubg.copy()  # the box-below-chin rows released in this first solve too
-        ubg[np.array(p.g_names) == "box_below_chin"] = np.inf  # (docs/findings/carrying.md)
-        h = p.solve(params, x_kin, lbx=lbx, ubx=ubx, ubg=ubg)
+        h = p.solve(params, x_kin, lbx=lbx, ubx=ubx, ubg=released_chin(p))
         held_first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
@@ -304,12 +303,19 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     first = []
 
     def kinematic(p):
-        return walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0)
+        """The kinematic guess solved on p with the box-below-chin rows released (from the
+        guess IPOPT needed 1500 iterations and a restart, released 120: its primal and dual
+        point then starts the full solve; docs/findings/performance.md), or the guess."""
+        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0)
+        h = p.solve(params, x_kin, ubg=released_chin(p))
+        first.append(h)
+        return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
     t2, _ = _solve_transition(skel, "stop", params, coarse_first(spb, build_coarse, params, kinematic, first),
                               "transition_2")
     if first:
-        t2.result = with_first_solve(t2.result, first[-1], f"{min(coarse.n_samples, spb.layout.n_samples)} samples")
+        n = min(coarse.n_samples, spb.layout.n_samples)
+        t2.result = with_first_solve(t2.result, first[-1], f"the box-below-chin rows released, on {n} samples")
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
     q_stand = t2.motion.q[-1].copy()
@@ -317,6 +323,14 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     return t2, unload, feet_y
+
+
+def released_chin(p: CompiledPhase) -> np.ndarray:
+    """p's upper constraint bounds with the box-below-chin rows released (a cold start's
+    first solve: from a kinematic guess that carries the box past the chin)."""
+    ubg = p.ubg.copy()
+    ubg[np.array(p.g_names) == "box_below_chin"] = np.inf
+    return ubg
 
 
 def _shifted_u(u: np.ndarray, dy: float) -> np.ndarray:

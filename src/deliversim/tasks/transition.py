@@ -32,7 +32,6 @@ from deliversim.motion.motion import Motion
 from deliversim.tasks.carry import (
     BOX_BAND,
     BOX_OFFSET_BOUNDS,
-    CARRY_SAMPLES,
     TOE_OFF,
     carry_numerics,
     hold_box,
@@ -45,6 +44,7 @@ from deliversim.tasks.settings import Numerics
 
 C_EFFORT = 1.0  # c_e of eq 6.1 (the thesis gives no value)
 C_DISCOMFORT = 1.0  # c_j of eq 6.1 (0.1 flings the legs and the arm: docs/findings/transitions.md)
+START_SAMPLES = 41  # two per knot interval of the start's 20
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
 # The start's two steps, in fractions of the transition (on knots: 20 intervals):
 #   left    flat [0, 0.3], swing (0.3, 0.6), flat [0.6, 0.9], heel off on its ball [0.9, 1]
@@ -64,9 +64,10 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 def transition_numerics(kind: str) -> Numerics:
     """'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
     regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
-    control points, 2 CARRY_SAMPLES - 1 samples)."""
+    control points, START_SAMPLES samples: two per knot interval, for its cold solves'
+    sake; its residual between samples is issue 15's)."""
     num = replace(carry_numerics(), max_iter=1500)
-    return replace(num, n_ctrl=23, n_samples=2 * CARRY_SAMPLES - 1) if kind == "start" else num
+    return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind == "start" else num
 
 
 @lru_cache(maxsize=4)

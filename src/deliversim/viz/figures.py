@@ -228,19 +228,20 @@ def stick_figure(motion: Motion, n: int = 9) -> Figure:
 
 def write_figures(motion: Motion, out_dir: str | Path, compare: dict | None = None, *,
                   time_axis: str = "real", dpi: int = DPI) -> dict[str, Path]:
-    """Write motion.png, joint_angles.png, joint_torques.png, grf.png into out_dir.
+    """Write motion.png (only for time_axis 'real': the stick figure has no time axis, so the
+    phase-axis set would draw it twice), joint_angles.png, joint_torques.png, grf.png.
 
     compare: a MuJoCo replay trace (format in deliversim.viz.trace), overlaid dashed on
     the angle, torque and GRF figures; None for the prediction alone.
     time_axis: 'real' (s) or 'phase' (each phase an equal share of the axis, %).
-    Returns {'motion' | 'joint_angles' | 'joint_torques' | 'grf': path}.
+    Returns {'motion' (real axis only) | 'joint_angles' | 'joint_torques' | 'grf': path}.
     """
     check_time_axis(time_axis)
     trace = None if compare is None else check_trace(compare)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    figs = {
-        "motion": stick_figure(motion),
+    figs = {} if time_axis == "phase" else {"motion": stick_figure(motion)}  # it has no time axis
+    figs |= {
         "joint_angles": joint_angle_figure(motion, time_axis, trace),
         "joint_torques": joint_torque_figure(motion, time_axis, trace),
         "grf": grf_figure(motion, time_axis, trace),
