@@ -1,6 +1,6 @@
 """Regenerate the warm-start seed library (src/deliversim/tasks/data/seeds/).
 
-    .venv/bin/python scripts/make_seeds.py [--fresh]
+    .venv/bin/python scripts/make_seeds.py [--fresh | --polish]
 
 Every seed comes from IPOPT on the current problems, each solve starting from the seeds
 already stored (a blend or the nearest; old ones whose structure still fits included; --fresh deletes them
@@ -8,10 +8,11 @@ first, so the chain starts from the automatic guesses): the baseline lift and th
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
 neighbours, then the deliveries of a grid (80-160 N by 20 N at 1.0-1.3 m/s by 0.1 m/s, 80 N
 at 1.35 m/s, 80-120 N at 1.4 m/s), whose transitions, carrying step and unload become seeds too (and the
-lift, once per weight). Prints each solve's start and iterations. Takes ~6 minutes from
-the stored seeds, ~20 with --fresh (its first delivery's transitions from the guesses:
-~4 minutes each); run it after any change to a problem's structure (tests/test_seeds.py
-says when).
+lift, once per weight). Prints each solve's start and iterations. Takes ~4 minutes from
+the stored seeds, ~6 with --fresh (its first delivery's start transition from the guess:
+~3 minutes; measured with DELIVERSIM_COMPILE=wait); run it after any change to a
+problem's structure (tests/test_seeds.py says when). --polish only re-solves the stored
+seeds that a re-solve still moves (a flat optimum) and stores where that ends.
 """
 
 from __future__ import annotations
@@ -19,12 +20,15 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
 from deliversim import load_skeleton
 from deliversim.tasks import seeds
-from deliversim.tasks.carry import CarrySettings, solve_carry
+from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
-from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
-from deliversim.tasks.settings import LiftSettings
+from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
+from deliversim.tasks.settings import LiftSettings, Numerics
+from deliversim.tasks.transition import transition_numerics, transition_problem
 
 # (case name, weight N, speed m/s); in order: each one starts from the nearest already made.
 CARRY_CASES = [
@@ -50,19 +54,27 @@ DELIVERIES += [(f"{w:g}N_1.4", DeliverySettings(weight=w, speed=1.4)) for w in B
 
 
 POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations (tests/test_seeds.py: 10)
+POLISH_MOVE = 1e-4  # ... and moves its control points by less than this (rad, m; the test: 1e-3)
 
 
-def polished(o: PhaseOutcome):
-    """A point of the solve from which a re-solve takes at most POLISH_ITERATIONS: on a flat
-    optimum (the 1.4 m/s step) IPOPT stops at points from which a re-solve still takes 15
-    iterations, so it is re-solved from where it stopped (at most 4 times)."""
-    r = o.result
-    for _ in range(4):
-        again = o.problem.solve(o.params, r.x, lam=(r.lam_x, r.lam_g), start=r.start)
-        if not again.success or again.iterations <= POLISH_ITERATIONS:
+def polish(pb, params: dict, r):
+    """A point from which a re-solve takes at most POLISH_ITERATIONS and moves the control
+    points by less than POLISH_MOVE: on a flat optimum (the 1.4 m/s step; a swinging toe's
+    pitch) IPOPT stops at points from which a re-solve still takes 15 iterations or moves
+    a toe by 1e-3 rad, so it is re-solved from where it stopped (at most 6 times)."""
+    for _ in range(6):
+        again = pb.solve(params, r.x, lam=(r.lam_x, r.lam_g), start=r.start)
+        if not again.success:
+            break
+        move = np.abs(pb.layout.unpack(again.x)["C"] - pb.layout.unpack(r.x)["C"]).max()
+        if again.iterations <= POLISH_ITERATIONS and move < POLISH_MOVE:
             break
         r = again
     return r
+
+
+def polished(o: PhaseOutcome):
+    return polish(o.problem, o.params, o.result)
 
 
 def store(o: PhaseOutcome, case: str) -> None:
@@ -75,13 +87,38 @@ def store(o: PhaseOutcome, case: str) -> None:
     )
 
 
+def repolish(skel) -> None:
+    """Re-polish the stored seeds in place (the chain is not re-solved): each one whose
+    re-solve takes more than POLISH_ITERATIONS or moves more than POLISH_MOVE."""
+    problems = {
+        "lift": lift_problem(skel, Numerics(), False),
+        "lift_from_state": lift_problem(skel, Numerics(), True),
+        "carry": carry_problem(skel, CarrySettings().numerics),
+        "transition_start": transition_problem(skel, transition_numerics("start"), "start"),
+        "transition_stop": transition_problem(skel, transition_numerics("stop"), "stop"),
+    }
+    for kind, pb in problems.items():
+        for s in seeds.library(kind):
+            params = pb.unpack_params(s.params)
+            r = pb.solve(params, s.x, lam=(s.lam_x, s.lam_g), start=s.name)
+            move = np.abs(pb.layout.unpack(r.x)["C"] - pb.layout.unpack(s.x)["C"]).max()
+            if r.iterations > POLISH_ITERATIONS or move >= POLISH_MOVE:
+                seeds.save(kind, s.name.split("__", 1)[1], pb, params, polish(pb, params, r))
+                print(f"  {kind:<18} {s.name}: re-solve {r.iterations} it, moved {move:.1e} -> polished")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="delete the stored seeds first")
-    if ap.parse_args().fresh:
+    ap.add_argument("--polish", action="store_true", help="only re-polish the stored seeds in place")
+    args = ap.parse_args()
+    skel = load_skeleton()
+    if args.polish:
+        repolish(skel)
+        return
+    if args.fresh:
         for old in seeds.SEED_DIR.glob("*.npz"):
             old.unlink()
-    skel = load_skeleton()
     t0 = time.perf_counter()
     store(solve_lift(skel, LiftSettings()), "baseline")
     for case, weight, speed in CARRY_CASES:
