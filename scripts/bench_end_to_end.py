@@ -68,6 +68,10 @@ def main() -> None:
             r = run(args, d / "first", env)
             rest = r["wall"] - r["build"] - r["solve"]
             print(f"{label:<38} {r['wall']:8.1f} {r['build']:8.1f} {r['solve']:8.2f} {rest:8.1f}")
+        # The first run leaves its compilers running in the background: wait for them, so
+        # that they do not share the cores with the runs timed next.
+        while list((d / "empty-cache").rglob(".*.building")):
+            time.sleep(0.5)
         run(["lift"], d / "warmup")
         for label, args, env in cases:
             rs = [run(args, d / f"{label.replace(' ', '_')}_{k}", env) for k in range(a.repeat)]

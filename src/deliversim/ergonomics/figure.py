@@ -32,7 +32,7 @@ def ergonomics_figure(motion: Motion, summary: dict) -> Figure:
     ax_bar.invert_yaxis()
     ax_bar.set_xlim(0, max(110.0, 1.05 * max(peak)))
     ax_bar.set_xlabel("torque as a share of its limit (%)")
-    ax_bar.set_title("Joint torque vs limit (shoulder, elbow: both arms)", fontsize=10)
+    ax_bar.set_title("Joint torque vs limit (shoulder, elbow: both arms)", fontsize=10, y=1.0)
     ax_bar.legend(fontsize=8, loc="lower right")
     ax_bar.grid(True, axis="x", color="0.9", lw=0.6)
 
@@ -47,6 +47,6 @@ def ergonomics_figure(motion: Motion, summary: dict) -> Figure:
     mark_phases(ax_sp, phase_spans(t, motion.phase), "real", labels=len(motion.phases) > 1)
     ax_sp.set_xlabel("time (s)")
     ax_sp.set_ylabel("spine moment (N m)")
-    ax_sp.set_title("Spine moment (L5/S1 proxy)", fontsize=10, pad=14)
+    ax_sp.set_title("Spine moment (L5/S1 proxy)", fontsize=10, pad=14, y=1.0)
     ax_sp.grid(True, color="0.9", lw=0.6)
     return fig

@@ -61,7 +61,7 @@ def sweep_figure(rows: list[dict], grid: dict[str, tuple], param: str) -> Figure
             ax.axhline(3.0, color="tab:red", ls="--", lw=1.0)
         if unit == "%":
             ax.axhline(100.0, color="k", ls="--", lw=1.0)
-        ax.set_title(title + (f"  ({len(bad)} not converged)" if bad else ""), fontsize=10)
+        ax.set_title(title + (f"  ({len(bad)} not converged)" if bad else ""), fontsize=10, y=1.0)
         ax.set_ylabel(unit)
         ax.grid(True, color="0.9", lw=0.6)
     for ax in axes[-1]:
@@ -129,7 +129,7 @@ def population_figure(rows: list[dict], grid: dict[str, tuple]) -> Figure:
                 title += ":\nthe task's, the same for every body"
         if unit == "%":
             ax.axhline(100.0, color="k", ls="--", lw=1.0)
-        ax.set_title(title + (f"  ({len(bad)} not converged)" if bad else ""), fontsize=10)
+        ax.set_title(title + (f"  ({len(bad)} not converged)" if bad else ""), fontsize=10, y=1.0)
         ax.set_ylabel(unit)
         ax.set_xlabel("stature (m)")
         ax.ticklabel_format(axis="y", useOffset=False, style="plain")  # equal values: no '1e-7 + 1e2' axis

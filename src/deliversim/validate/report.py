@@ -319,7 +319,7 @@ def grf_figure_png(motion: Motion, fw: ForwardReplay, ol: ForwardReplay | None, 
             foot = "right" if side == "r" else "left"
             label = "vertical" if axis == "z" else "horizontal (forward)"
             extra = f", RMSE {100 * rmse:.2f} % BW" if rmse is not None else ""
-            ax.set_title(f"{foot} foot, {label}{extra}", fontsize=10)
+            ax.set_title(f"{foot} foot, {label}{extra}", fontsize=10, y=1.0)
             ax.set_ylabel(f"GRF {axis} (N)")
             pred = motion.grf()[side][:, i]
             span = max(float(np.ptp(pred)), 0.2 * motion.skeleton.total_mass * motion.skeleton.gravity)

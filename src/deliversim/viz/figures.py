@@ -148,7 +148,7 @@ def _series_figure(motion: Motion, groups, values: np.ndarray, trace_values, tra
         if dofs == ROOT:
             peak = float(np.max(np.abs(values[:, :3])))
             ax.text(0.02, 0.95, f"max |residual| = {peak:.2g}", transform=ax.transAxes, fontsize=8, va="top")
-        ax.set_title(name, fontsize=10, pad=14)
+        ax.set_title(name, fontsize=10, pad=14, y=1.0)
         ax.set_ylabel(unit_of(dofs))
         ensure_span(ax, MIN_SPAN[unit_of(dofs)])
         ax.legend(fontsize=7, loc="best", ncol=2 if len(dofs) > 2 else 1, framealpha=0.8)
@@ -199,7 +199,7 @@ def grf_figure(motion: Motion, time_axis: str = "real", trace: dict | None = Non
                 ax.plot(_x(motion, spans, time_axis, trace["time"]), trace["grf"][s][:, comp], color=SIDE_COLOR[s],
                         lw=1.1, ls=(0, (4, 2)), label="MuJoCo")
             ax.set_title(f"{SIDE_NAME[s].capitalize()} foot, {'vertical' if axis == 'z' else 'fore-aft'} ({axis})",
-                         fontsize=10, pad=14)
+                         fontsize=10, pad=14, y=1.0)
             ax.set_ylabel("force (N)")
             ensure_span(ax, MIN_SPAN["force (N)"])
             ax.legend(fontsize=7, loc="best")
@@ -222,7 +222,7 @@ def stick_figure(motion: Motion, n: int = 9) -> Figure:
               Line2D([], [], color=BODY, lw=2, label="trunk, head, arm")]
     fig.legend(handles=legend, fontsize=8, loc="lower center", ncol=3, frameon=False)
     ax.set_title(f"Motion: {', '.join(motion.phases)} ({motion.duration:.2f} s; earlier instants fainter)",
-                 fontsize=11)
+                 fontsize=11, y=1.0)
     return fig
 
 
@@ -290,7 +290,7 @@ def compare_figure(motions: dict[str, Motion], quantity: str) -> Figure:
     ax.set_xlim(0, 100)
     ax.set_xlabel("normalised time (% of the motion)")
     ax.set_ylabel(f"{'force' if unit == 'N' else 'torque'} ({unit})")
-    ax.set_title(title[0].upper() + title[1:], fontsize=11)
+    ax.set_title(title[0].upper() + title[1:], fontsize=11, y=1.0)
     ax.grid(True, color="0.9", lw=0.6)
     ax.legend(fontsize=9)
     return fig

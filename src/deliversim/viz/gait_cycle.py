@@ -129,7 +129,7 @@ def gait_cycle_figure(motion: Motion, step_duration: float) -> Figure | None:
         ax.fill_between(ref["cycle_percent"], m - sd, m + sd, color="0.8", lw=0, label=REFERENCE_LABEL)
         ax.plot(ref["cycle_percent"], m, color="0.5", lw=1.0)
         ax.plot(pred["cycle_percent"], pred[key], color=color, lw=1.8, label="prediction")
-        ax.set_title(title, fontsize=10)
+        ax.set_title(title, fontsize=10, y=1.0)
         ax.set_ylabel(unit)
         ax.grid(True, color="0.9", lw=0.6)
         ax.set_xlim(0.0, 100.0)
