@@ -63,11 +63,11 @@ def test_q_qd_qdd_agree_with_their_finite_differences(delivery):
         assert np.abs((hi.qd - lo.qd) / (2 * h) - m.qdd).max() < 1e-3 * max(1.0, np.abs(m.qdd).max()), name
 
 
-# The default walking numerics have two samples per knot interval; between them the root
-# residual stays within DEFAULT_RESIDUAL_BW in the carrying step and the stop (it was 0.29
-# with forces jumping at touch-down). Six per knot interval keep it within 1 % (the slow
-# test below; docs/findings/smooth_walking.md).
-DEFAULT_RESIDUAL_BW = 0.08
+# The carrying step and the stop have four samples per knot interval; between them the
+# root residual stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at
+# touch-down, 0.115 on two samples per knot interval). Seven per knot interval keep it
+# within 1 % (the slow test below; docs/findings/smooth_walking.md).
+DEFAULT_RESIDUAL_BW = 0.05
 
 
 def _residual(dense, phase) -> float:
@@ -75,8 +75,8 @@ def _residual(dense, phase) -> float:
 
 
 def test_root_residual_between_samples_is_small_and_zero_at_the_samples(dense, delivery, skeleton):
-    """Carrying steps and the stop within DEFAULT_RESIDUAL_BW between samples (52 and 39 N at
-    the defaults), the lift and the unload within 3 % (16 and 13 N); zero at the samples."""
+    """Carrying steps and the stop within DEFAULT_RESIDUAL_BW between samples (21 and 29 N at
+    the defaults), the lift and the unload within 3 % (16 and 14 N); zero at the samples."""
     w = _weight(skeleton)
     for phase in ("carry", "transition_2"):
         assert _residual(dense, phase) <= DEFAULT_RESIDUAL_BW * w, phase
@@ -92,10 +92,11 @@ def test_start_transition_residual_between_samples_is_small(dense, skeleton):
 
 
 @pytest.mark.slow
-def test_six_samples_per_knot_interval_keep_the_residual_within_one_percent(skeleton):
-    """The carrying step on the dense grid of docs/findings/smooth_walking.md, from the
+def test_seven_samples_per_knot_interval_keep_the_residual_within_one_percent(skeleton):
+    """The carrying step on a dense grid (docs/findings/smooth_walking.md: six per knot
+    interval give 1.05 % in the lower optimum that the cold start now finds), from the
     automatic guess (through the two-samples-per-knot problem)."""
-    num = replace(CarrySettings().numerics, n_samples=61, checks_per_interval=1)
+    num = replace(CarrySettings().numerics, n_samples=71, checks_per_interval=1)
     out = solve_carry(skeleton, CarrySettings(numerics=num), exclude_seeds=("carry__80N_1.2",))
     m = evaluate_phase(out, np.linspace(0.0, out.result.duration, 1001))
     assert max_root_residual(m) <= 0.01 * _weight(skeleton)
