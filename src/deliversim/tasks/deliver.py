@@ -303,9 +303,9 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     first = []
 
     def kinematic(p):
-        """The kinematic guess solved on p with the box-below-chin rows released (from the
-        guess IPOPT needed 1500 iterations and a restart, released 120: its primal and dual
-        point then starts the full solve; docs/findings/performance.md), or the guess."""
+        """The kinematic guess solved on p with the box-below-chin rows released, whose
+        primal and dual point starts the full solve (ten times fewer iterations:
+        docs/findings/performance.md), or the guess if that failed."""
         x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0)
         h = p.solve(params, x_kin, ubg=released_chin(p))
         first.append(h)

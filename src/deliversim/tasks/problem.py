@@ -149,7 +149,7 @@ def per_sample_functions(skel: Skeleton, coords: CoordinateMap) -> tuple[ca.Func
     return sample, check
 
 
-def sample_block(pb: PhaseProblem, U, F, free_duration: bool) -> SampledBlock:
+def sample_block(pb: PhaseProblem, free_duration: bool) -> SampledBlock:
     """The per-sample quantities at the S samples, from the lifted U and the forces F."""
     lay, sl = pb.layout, pb.layout.slices()
     S, n = lay.n_samples, lay.n_ind
@@ -165,9 +165,10 @@ def sample_block(pb: PhaseProblem, U, F, free_duration: bool) -> SampledBlock:
     return SampledBlock(fn, ca.SX.sym("w", fn.n_out, S), np.array(rows), tuple(z_p))
 
 
-def check_block(pb: PhaseProblem, sl_M: slice) -> SampledBlock:
+def check_block(pb: PhaseProblem) -> SampledBlock:
     """The coordinate map at the check points between the samples, from the lifted M."""
     K, n = pb.layout.n_check, pb.layout.n_ind
+    sl_M = pb.layout.slices()["M"]
     _, check = per_sample_functions(pb.skel, pb.coords)
     k = np.arange(K)
     rows = [sl_M.start + c * K + k for c in range(n)] + [np.full(K, -1)] * 2
@@ -224,7 +225,7 @@ class PhaseProblem:
         self._spline_link = (U, [ca.DM(N0), ca.DM(N1), ca.DM(N2)], n)
         # The per-sample quantities are symbols here, the values of one per-sample function
         # W(z_k) (deliversim.tasks.assembly: its derivatives are built once and mapped).
-        sample = sample_block(self, U, v["F"], free_duration)
+        sample = sample_block(self, free_duration)
         self._blocks = [sample]
         w = sample.symbols.T  # (S, nw)
         self.q, self.qd, self.qdd = w[:, :N_DOF], w[:, N_DOF : 2 * N_DOF], w[:, 2 * N_DOF : 3 * N_DOF]
@@ -332,7 +333,7 @@ class PhaseProblem:
         s_mid = check_points(lay.n_samples, lay.checks_per_interval)
         u_mid = self._M
         self.equal("spline_check", u_mid - ca.mtimes(ca.DM(basis(lay.n_ctrl, s_mid)[0]), self.C))
-        check = check_block(self, self.layout.slices()["M"])
+        check = check_block(self)
         self._blocks.append(check)
         q_mid, ext_mid = check.symbols[:N_DOF, :], check.symbols[N_DOF:, :]
         if dep:
