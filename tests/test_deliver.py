@@ -142,7 +142,7 @@ def test_brisk_delivery_starts_with_a_longer_first_step(skeleton, delivery):
 
 
 def test_phases_solved_in_parallel_give_the_sequential_answer(skeleton, monkeypatch):
-    """Independent phases solve in two threads (deliversim.tasks.threads); one thread
+    """Independent phases solve in two processes (deliversim.tasks.workers); one worker
     solves them one after the other, from the same starts, to the same motion."""
     from deliversim.tasks import threads
 

@@ -25,6 +25,7 @@ from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks import progress, threads
+from deliversim.tasks import workers as workers_
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
     THESIS_LEG_LENGTH,
@@ -153,41 +154,40 @@ def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, n
     return PhaseOutcome(motion, r, pb.build_time, f"transition_{kind}", pb, params), r.x
 
 
-def prepare(skel: Skeleton, settings: DeliverySettings) -> None:
-    """Build the five phases' solvers (and their warm-start twins) in this thread, so that
-    the workers of solve_delivery only solve (deliversim.tasks.threads)."""
-    for pb in (
+def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
+    """Build the five phases' solvers (and their warm-start twins) here, so that the
+    workers of solve_delivery only solve (deliversim.tasks.workers); returns them."""
+    problems = [
         lift_problem(skel, settings.lift().numerics, False),
         carry_problem(skel, settings.carry().numerics),
         transition_problem(skel, transition_numerics("start"), "start"),
         transition_problem(skel, transition_numerics("stop"), "stop"),
         lift_problem(skel, settings.unload().numerics, True),
-    ):
+    ]
+    for pb in problems:
         pb.warm_solver  # noqa: B018 (built on first use)
+    return problems
 
 
 def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcome:
     """Solve all five phases; raises SolveFailedError naming the phase that failed.
 
-    Phases that do not need each other solve at the same time (deliversim.tasks.threads):
-    the lift with the carrying step, then the start transition with the stop transition
-    and the unload after it."""
+    Phases that do not need each other solve at the same time, in two processes
+    (deliversim.tasks.workers): the lift with the carrying step, then the start transition
+    with the stop transition and the unload after it."""
     settings.validate(skel)
     workers = threads.n_threads()  # a bad DELIVERSIM_THREADS is refused before any work
-    prepare(skel, settings)
+    problems = prepare(skel, settings)
     out = DeliveryOutcome(motion=None)  # type: ignore[arg-type]
     t0 = time.perf_counter()
-    with threads.pool(workers) as pool:
-        progress.phase("lift and carry", objective=False)
-        lift_job = pool.submit(threads.exclusive, solve_lift, skel, settings.lift(), phase="lift")
-        carry_job = pool.submit(threads.exclusive, solve_carry, skel, settings.carry())
-        lift, carry = lift_job.result(), carry_job.result()
-        out.phases["lift"] = lift
-        progress.phase("transitions and unload", objective=False)
-        first = pool.submit(threads.exclusive, _start_transition, skel, settings, lift, carry)
-        last = pool.submit(threads.exclusive, _stop_and_unload, skel, settings, lift, carry)
-        t1, shift1 = first.result()
-        t2, unload, feet_y = last.result()
+    progress.phase("lift and carry", objective=False)
+    lift, carry = workers_.both(lambda: solve_lift(skel, settings.lift(), phase="lift"),
+                                lambda: solve_carry(skel, settings.carry()), skel, problems, workers)
+    out.phases["lift"] = lift
+    progress.phase("transitions and unload", objective=False)
+    (t1, shift1), (t2, unload, feet_y) = workers_.both(
+        lambda: _start_transition(skel, settings, lift, carry),
+        lambda: _stop_and_unload(skel, settings, lift, carry), skel, problems, workers)
     out.solve_wall_time = time.perf_counter() - t0
     L = carry.extra["step_length_m"]
     shift2 = shift1 + settings.steps * L  # where the N steps leave the carrying frame

@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import casadi as ca
 
-_state = {"label": None, "iter": 0, "base": None, "objective": True}
+_state = {"label": None, "iter": 0, "base": None, "objective": True, "shared": None}
 
 
 class IterationPrinter(ca.Callback):
@@ -41,7 +41,13 @@ class IterationPrinter(ca.Callback):
     def eval(self, arg):
         label = _state["label"]
         if label is not None:
-            _state["iter"] += 1
+            shared = _state["shared"]
+            if shared is None:
+                _state["iter"] += 1
+            else:  # phases solving in two processes count together (shared_count)
+                with shared.get_lock():
+                    shared.value += 1
+                    _state["iter"] = shared.value
             f = f", objective {float(arg[1]):.5g}" if _state["objective"] else ""
             sys.stderr.write(f"\r  solving {label}: iteration {_state['iter']:3d}{f}   ")
             sys.stderr.flush()
@@ -57,6 +63,17 @@ def phase(name: str, objective: bool = True) -> None:
     if _state["iter"]:
         sys.stderr.write("\n")
     _state["label"], _state["iter"], _state["objective"] = f"{_state['base']} {name}", 0, objective
+
+
+@contextlib.contextmanager
+def shared_count(ctx) -> Iterator[None]:
+    """Inside the block the iteration count lives in shared memory (a ctx.Value), so that a
+    process forked inside it counts on the same line (deliversim.tasks.workers)."""
+    _state["shared"] = ctx.Value("i", _state["iter"])
+    try:
+        yield
+    finally:
+        _state["iter"], _state["shared"] = _state["shared"].value, None
 
 
 @contextlib.contextmanager

@@ -1,12 +1,14 @@
-"""Solving independent phases at the same time, in threads (deliversim.tasks.deliver).
+"""Solving independent phases at the same time in threads: the fallback of
+deliversim.tasks.workers where it cannot fork (a daemonic Dask worker, not Linux).
 
-CasADi releases Python's GIL while IPOPT runs and every phase has its own solver, so two
-phases solve in parallel on two cores; IPOPT (3.14) serialises its calls into MUMPS, which
-is not thread-safe, itself. The rest of what CasADi does from Python (building a problem,
-evaluating a Function that two phases share) is not thread-safe either, so a worker runs
-holding LOCK (``exclusive``) and lets go of it only inside an IPOPT solve
-(``solver_running``). DELIVERSIM_THREADS sets the number of workers (default: 2, or 1 on
-a one-core machine; 1 solves the phases one after the other).
+CasADi releases Python's GIL while IPOPT runs and every phase has its own solver, but
+IPOPT (3.14) serialises its calls into MUMPS, which is not thread-safe, so two threads
+overlap only in the function evaluations (about 15 % of a walking phase's solve). The rest
+of what CasADi does from Python (building a problem, evaluating a Function that two phases
+share) is not thread-safe either, so a worker runs holding LOCK (``exclusive``) and lets go
+of it only inside an IPOPT solve (``solver_running``). DELIVERSIM_THREADS sets the number
+of workers, threads or processes (default: 2, or 1 on a one-core machine; 1 solves the
+phases one after the other).
 """
 
 from __future__ import annotations
