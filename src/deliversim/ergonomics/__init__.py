@@ -54,10 +54,11 @@ def write_ergonomics_figure(out_dir: str | Path, motion, ergo: dict) -> None:
     """figures/ergonomics.png of a run folder from its ergonomic summary."""
     from deliversim.ergonomics.figure import ergonomics_figure
     from deliversim.viz.figures import DPI
+    from deliversim.viz.style import save_png
 
     path = Path(out_dir) / FIGURE
     path.parent.mkdir(parents=True, exist_ok=True)
-    ergonomics_figure(motion, ergo).savefig(path, dpi=DPI)
+    save_png(ergonomics_figure(motion, ergo), path, DPI)
 
 
 __all__ = [

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from deliversim.viz.style import save_png
+
 PANELS = (
     ("peak_spine_Nm", "Spine (L5/S1 proxy) peak", "N m"),
     ("peak_elbow_Nm", "Elbow peak (both arms)", "N m"),
@@ -83,7 +85,7 @@ def write_sweep_figures(rows: list[dict], grid: dict[str, tuple], out_dir: str |
     for p, values in grid.items():
         if len(values) >= 2:
             paths[p] = out / f"sweep_{p}.png"
-            sweep_figure(rows, grid, p).savefig(paths[p], dpi=dpi)
+            save_png(sweep_figure(rows, grid, p), paths[p], dpi)
     return paths
 
 
@@ -150,5 +152,5 @@ def write_population_figure(rows: list[dict], grid: dict[str, tuple], out_dir: s
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "population.png"
-    population_figure(rows, grid).savefig(path, dpi=dpi)
+    save_png(population_figure(rows, grid), path, dpi)
     return path

@@ -39,6 +39,7 @@ from deliversim.validate import replay_forward as rf
 from deliversim.validate.metrics import COP_MARGIN_M, contact_metrics, forward_metrics, inverse_metrics
 from deliversim.validate.replay_forward import ForwardReplay, forward_replay, twin_for_replay
 from deliversim.validate.replay_inverse import inverse_replay
+from deliversim.viz.style import save_png
 
 SCHEMA = "deliversim.validation/1"
 TRAJECTORY = "trajectory.csv"
@@ -333,7 +334,7 @@ def grf_figure_png(motion: Motion, fw: ForwardReplay, ol: ForwardReplay | None, 
                  f"{100 * (fwd.get('feedback_share') or 0):.1f} %; open loop upright "
                  f"{fwd.get('open_loop_upright_s', float('nan')):.2f} s", fontsize=11)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    save_png(fig, buf)
     return buf.getvalue()
 
 

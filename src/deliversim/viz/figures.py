@@ -29,7 +29,7 @@ from deliversim.model.skeleton import DOF_NAMES
 from deliversim.motion.motion import Motion
 from deliversim.viz.phases import PhaseSpan, axis_label, boundaries, check_time_axis, phase_spans, to_axis
 from deliversim.viz.stick import draw_stick_figure
-from deliversim.viz.style import BODY, SIDE_COLOR
+from deliversim.viz.style import BODY, SIDE_COLOR, save_png
 from deliversim.viz.trace import check_trace
 
 DPI = 130
@@ -249,7 +249,7 @@ def write_figures(motion: Motion, out_dir: str | Path, compare: dict | None = No
     paths = {}
     for name, fig in figs.items():
         paths[name] = out / f"{name}.png"
-        fig.savefig(paths[name], dpi=dpi)
+        save_png(fig, paths[name], dpi)
     return paths
 
 
@@ -313,5 +313,5 @@ def compare_figures(motions: dict[str, Motion], out_dir: str | Path,
     paths = {}
     for q in quantities:
         paths[q] = out / f"compare_{q}.png"
-        compare_figure(motions, q).savefig(paths[q], dpi=dpi)
+        save_png(compare_figure(motions, q), paths[q], dpi)
     return paths

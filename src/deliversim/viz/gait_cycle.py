@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from deliversim.model.skeleton import DOF_NAMES
 from deliversim.motion.motion import Motion
 from deliversim.viz.figures import DPI, fixed_margins
-from deliversim.viz.style import SIDE_COLOR
+from deliversim.viz.style import SIDE_COLOR, save_png
 
 REFERENCE_FILE = "normal_walking.csv"
 REFERENCE_LABEL = "normal walking, mean ± 1 SD (Schwartz et al. 2008, free speed)"
@@ -151,5 +151,5 @@ def write_gait_cycle(motion: Motion, step_duration: float | None, out_dir: str |
         return None
     path = Path(out_dir) / "gait_cycle.png"
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    save_png(fig, path, dpi)
     return path

@@ -77,3 +77,14 @@ def faded(color: tuple[float, float, float], a: float) -> tuple[float, float, fl
 def rgb255(c: tuple[float, float, float], alpha: float = 1.0) -> list[int]:
     """Colour in 0..1 floats -> [r, g, b, a] in 0..255 (Rerun's form)."""
     return [int(round(255 * v)) for v in (*c, alpha)]
+
+
+# zlib level of the PNGs: 1 instead of Pillow's 6 is 0.2 s less a figure and 11 % more
+# bytes (docs/findings/performance.md).
+PNG_COMPRESSION = 1
+
+
+def save_png(fig, target, dpi: float | None = None) -> None:
+    """fig as a PNG into target (a path or a binary file), at dpi (None: the figure's)."""
+    kw = {} if dpi is None else {"dpi": dpi}
+    fig.savefig(target, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION}, **kw)
