@@ -75,3 +75,19 @@ def test_the_two_processes_count_iterations_on_one_line(skeleton, lift_pb, capfd
     err = capfd.readouterr().err
     counts = [int(part.split("iteration")[1].split()[0]) for part in err.split("\r") if "iteration" in part]
     assert counts == sorted(counts) and counts[-1] == len(counts) >= 2
+
+
+def test_beside_another_thread_both_run_in_threads(skeleton):
+    """A fork would copy only this thread (and any lock the other one holds): threads."""
+    import threading
+
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not workers.can_fork(2)
+        assert workers.both(os.getpid, os.getpid, skeleton, [], 2) == (os.getpid(), os.getpid())
+    finally:
+        stop.set()
+        other.join()
+    assert workers.can_fork(2)

@@ -9,13 +9,15 @@ sends its result back pickled, with the compiled problems and the skeleton left 
 do not pickle, and are this process's own objects): ``both`` puts this process's back.
 
 Where forking is not possible or not wanted (not Linux, one CPU, inside a daemonic worker
-such as a Dask process, DELIVERSIM_THREADS=1), threads as before (deliversim.tasks.threads).
+such as a Dask process, beside other threads, DELIVERSIM_THREADS=1), threads as before
+(deliversim.tasks.threads).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -26,9 +28,11 @@ from deliversim.tasks.problem import CompiledPhase
 
 
 def can_fork(workers: int) -> bool:
-    """Whether both() runs its first job in a child process here."""
+    """Whether both() runs its first job in a child process here: on Linux, with more than
+    one worker, not inside a daemonic process, and with no other Python thread running (a
+    fork copies only this one, and a lock another one holds would stay held in the child)."""
     return (sys.platform.startswith("linux") and workers > 1
-            and not multiprocessing.current_process().daemon)
+            and not multiprocessing.current_process().daemon and threading.active_count() == 1)
 
 
 def _detach(value, problems: list[CompiledPhase]):
