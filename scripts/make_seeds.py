@@ -12,7 +12,10 @@ lift, once per weight). Prints each solve's start and iterations. Takes ~4 minut
 the stored seeds, ~6 with --fresh (its first delivery's start transition from the guess:
 ~3 minutes; measured with DELIVERSIM_COMPILE=wait); run it after any change to a
 problem's structure (tests/test_seeds.py says when). --polish only re-solves the stored
-seeds that a re-solve still moves (a flat optimum) and stores where that ends.
+seeds that a re-solve still moves (a flat optimum) and stores where that ends. --resample
+KIND, after a change of a phase's number of samples only: each stored seed of KIND (e.g.
+transition_start) resampled to the current grid (the same splines, the forces
+interpolated), solved there and stored.
 """
 
 from __future__ import annotations
@@ -107,12 +110,55 @@ def repolish(skel) -> None:
                 print(f"  {kind:<18} {s.name}: re-solve {r.iterations} it, moved {move:.1e} -> polished")
 
 
+def _stored_layout(pb, x: np.ndarray):
+    """The layout x was stored with: pb's with another number of samples (and check points)."""
+    from dataclasses import replace
+
+    for per in (pb.layout.checks_per_interval, 1, 2, 3, 4):
+        for n in range(pb.layout.n_ctrl - 2, 20 * pb.layout.n_samples):
+            lay = replace(pb.layout, n_samples=n, checks_per_interval=per)
+            if lay.size == x.size:
+                v = lay.unpack(x)
+                if np.allclose(lay.pack(v["C"], v["F"], v["T"], v["extra"]), x, atol=1e-6):
+                    return lay
+    raise ValueError(f"no layout of {x.size} entries with pb's splines")
+
+
+def resample_seeds(skel, kind: str) -> None:
+    """Re-solve every stored seed of kind on the current problem from its solution
+    resampled to the current grid, and store it (polished)."""
+    from types import SimpleNamespace
+
+    from deliversim.tasks.refine import resample
+
+    pb = {"transition_start": transition_problem(skel, transition_numerics("start"), "start"),
+          "transition_stop": transition_problem(skel, transition_numerics("stop"), "stop"),
+          "carry": carry_problem(skel, CarrySettings().numerics)}[kind]
+    for s in seeds.library(kind):
+        if s.key == pb.structure_key:
+            continue
+        old = SimpleNamespace(layout=_stored_layout(pb, s.x))
+        params = pb.unpack_params(s.params)
+        r = pb.solve(params, resample(old, s.x, pb), start=f"{s.name} resampled")
+        if not r.success:
+            print(f"  {kind:<18} {s.name}: FAILED from its resampled solution ({r.status}, {r.iterations} it)")
+            continue
+        r = polish(pb, params, r)
+        seeds.save(kind, s.name.split("__", 1)[1], pb, params, r)
+        print(f"  {kind:<18} {s.name}: {old.layout.n_samples} -> {pb.layout.n_samples} samples, {r.iterations} it, "
+              f"{r.wall_time:.1f} s, objective {r.objective:.5f}", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="delete the stored seeds first")
     ap.add_argument("--polish", action="store_true", help="only re-polish the stored seeds in place")
+    ap.add_argument("--resample", metavar="KIND", help="re-solve KIND's seeds resampled to the current grid")
     args = ap.parse_args()
     skel = load_skeleton()
+    if args.resample:
+        resample_seeds(skel, args.resample)
+        return
     if args.polish:
         repolish(skel)
         return
