@@ -24,8 +24,7 @@ from deliversim.model.mjcf import BOX_SIZE
 from deliversim.model.skeleton import Skeleton
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
-from deliversim.tasks import progress, threads
-from deliversim.tasks import workers as workers_
+from deliversim.tasks import progress, threads, workers
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
     THESIS_LEG_LENGTH,
@@ -176,18 +175,18 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     (deliversim.tasks.workers): the lift with the carrying step, then the start transition
     with the stop transition and the unload after it."""
     settings.validate(skel)
-    workers = threads.n_threads()  # a bad DELIVERSIM_THREADS is refused before any work
+    n_workers = threads.n_threads()  # a bad DELIVERSIM_THREADS is refused before any work
     problems = prepare(skel, settings)
     out = DeliveryOutcome(motion=None)  # type: ignore[arg-type]
     t0 = time.perf_counter()
     progress.phase("lift and carry", objective=False)
-    lift, carry = workers_.both(lambda: solve_lift(skel, settings.lift(), phase="lift"),
-                                lambda: solve_carry(skel, settings.carry()), skel, problems, workers)
+    lift, carry = workers.both(lambda: solve_lift(skel, settings.lift(), phase="lift"),
+                               lambda: solve_carry(skel, settings.carry()), skel, problems, n_workers)
     out.phases["lift"] = lift
     progress.phase("transitions and unload", objective=False)
-    (t1, shift1), (t2, unload, feet_y) = workers_.both(
+    (t1, shift1), (t2, unload, feet_y) = workers.both(
         lambda: _start_transition(skel, settings, lift, carry),
-        lambda: _stop_and_unload(skel, settings, lift, carry), skel, problems, workers)
+        lambda: _stop_and_unload(skel, settings, lift, carry), skel, problems, n_workers)
     out.solve_wall_time = time.perf_counter() - t0
     L = carry.extra["step_length_m"]
     shift2 = shift1 + settings.steps * L  # where the N steps leave the carrying frame

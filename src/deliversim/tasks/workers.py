@@ -89,6 +89,7 @@ def _fork_both(ctx, a: Callable, b: Callable, skel: Skeleton, problems: list[Com
     child = ctx.Process(target=_child, args=(send, a, problems), daemon=True)
     child.start()
     send.close()
+    msg = None
     try:
         out_b = b()
         try:
@@ -97,7 +98,7 @@ def _fork_both(ctx, a: Callable, b: Callable, skel: Skeleton, problems: list[Com
             child.join()
             msg = ("error", f"the solving process ended without a word (exit code {child.exitcode})")
     finally:
-        if child.is_alive() and not recv.poll():
+        if msg is None:
             child.terminate()  # b raised: a's result is not wanted
         child.join()
     if msg[0] == "failed":

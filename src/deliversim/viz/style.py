@@ -79,7 +79,7 @@ def rgb255(c: tuple[float, float, float], alpha: float = 1.0) -> list[int]:
     return [int(round(255 * v)) for v in (*c, alpha)]
 
 
-# zlib level of the PNGs: 1 instead of Pillow's 6 is 0.2 s less a figure and 11 % more
+# zlib level of the PNGs: 1 instead of Pillow's 6 encodes a figure faster for 11 % more
 # bytes (docs/findings/performance.md).
 PNG_COMPRESSION = 1
 
