@@ -144,10 +144,11 @@ def test_brisk_delivery_starts_with_a_longer_first_step(skeleton, delivery):
 def test_phases_solved_in_parallel_give_the_sequential_answer(skeleton, monkeypatch):
     """Independent phases solve in two processes (deliversim.tasks.workers); one worker
     solves them one after the other, from the same starts, to the same motion."""
-    from deliversim.tasks import threads
+    from deliversim.tasks import threads, workers
 
     settings = DeliverySettings(weight=90.0, speed=1.1)
     monkeypatch.setenv(threads.ENV, "2")
+    assert workers.can_fork(2)  # processes, not the threads' fallback
     parallel = solve_delivery(skeleton, settings)
     monkeypatch.setenv(threads.ENV, "1")
     sequential = solve_delivery(skeleton, settings)

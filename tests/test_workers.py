@@ -77,17 +77,49 @@ def test_the_two_processes_count_iterations_on_one_line(skeleton, lift_pb, capfd
     assert counts == sorted(counts) and counts[-1] == len(counts) >= 2
 
 
-def test_beside_another_thread_both_run_in_threads(skeleton):
-    """A fork would copy only this thread (and any lock the other one holds): threads."""
+def _beside_a_thread(daemon: bool):
+    """A context with one more thread running, idle (daemon or not)."""
+    import contextlib
     import threading
 
-    stop = threading.Event()
-    other = threading.Thread(target=stop.wait)
-    other.start()
-    try:
+    @contextlib.contextmanager
+    def running():
+        stop = threading.Event()
+        other = threading.Thread(target=stop.wait, daemon=daemon)
+        other.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            other.join()
+    return running()
+
+
+def test_beside_a_running_thread_both_run_in_threads(skeleton):
+    """A fork would copy only this thread (and any lock the other one holds): threads."""
+    before = workers.can_fork(2)
+    with _beside_a_thread(daemon=False):
         assert not workers.can_fork(2)
         assert workers.both(os.getpid, os.getpid, skeleton, [], 2) == (os.getpid(), os.getpid())
-    finally:
-        stop.set()
-        other.join()
-    assert workers.can_fork(2)
+    assert workers.can_fork(2) == before
+
+
+def test_an_idle_daemon_thread_does_not_stop_the_fork(skeleton):
+    """The thread Dask leaves behind (its offload thread) is a daemon waiting on its queue."""
+    with _beside_a_thread(daemon=True):
+        assert workers.can_fork(2)
+        child, here = workers.both(os.getpid, os.getpid, skeleton, [], 2)
+    assert child != here == os.getpid()
+
+
+def test_threads_solving_with_one_problem_take_turns(skeleton, lift_pb):
+    """Two threads solving with the same compiled problem (its CasADi work memory is its
+    own) give what one after the other gives, instead of crashing."""
+    settings = LiftSettings(duration=0.9), LiftSettings(duration=1.1)
+    alone = [solve_lift(skeleton, s, phase="lift") for s in settings]
+    with _beside_a_thread(daemon=False):
+        a, b = workers.both(*(lambda s=s: solve_lift(skeleton, s, phase="lift") for s in settings),
+                            skeleton, [lift_pb], 2)
+    for got, want in zip((a, b), alone, strict=True):
+        assert got.problem is want.problem is lift_pb
+        np.testing.assert_array_equal(got.motion.q, want.motion.q)

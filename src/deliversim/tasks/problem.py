@@ -26,6 +26,7 @@ normal forces and the friction cone (at samples, per contact point).
 from __future__ import annotations
 
 import hashlib
+import threading
 import time
 from dataclasses import dataclass
 
@@ -511,6 +512,9 @@ class CompiledPhase:
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None
+        # Held while its solvers run: a CasADi Function's work memory is its own, so two
+        # threads solving with one problem at once would share it (and crash).
+        self._busy = threading.Lock()
 
     @property
     def warm_solver(self) -> ca.Function:
@@ -577,11 +581,11 @@ class CompiledPhase:
         ubg = self.ubg if ubg is None else ubg
         solver = self.solver if lam is None else self.warm_solver
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
-        with solver_running():  # other phases' workers may run meanwhile (deliversim.tasks.threads)
+        with solver_running(), self._busy:  # other phases' workers may run meanwhile (tasks.threads)
             t0 = time.perf_counter()
             sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=ubg, **kw)
             wall = time.perf_counter() - t0
-        stats = solver.stats()
+            stats = solver.stats()
         x = np.asarray(sol["x"]).ravel()
         viol, worst = self.violation(x, p, ubg)
         q, qd, qdd, tau, F, T, eff = (np.asarray(v) for v in self.out_fn(x, p))

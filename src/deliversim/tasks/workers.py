@@ -9,8 +9,8 @@ sends its result back pickled, with the compiled problems and the skeleton left 
 do not pickle, and are this process's own objects): ``both`` puts this process's back.
 
 Where forking is not possible or not wanted (not Linux, one CPU, inside a daemonic worker
-such as a Dask process, beside other threads, DELIVERSIM_THREADS=1), threads as before
-(deliversim.tasks.threads).
+such as a Dask process, beside other running non-daemon threads, DELIVERSIM_THREADS=1),
+threads as before (deliversim.tasks.threads).
 """
 
 from __future__ import annotations
@@ -29,10 +29,15 @@ from deliversim.tasks.problem import CompiledPhase
 
 def can_fork(workers: int) -> bool:
     """Whether both() runs its first job in a child process here: on Linux, with more than
-    one worker, not inside a daemonic process, and with no other Python thread running (a
-    fork copies only this one, and a lock another one holds would stay held in the child)."""
+    one worker, not inside a daemonic process, and with no other non-daemon Python thread
+    running. A fork copies only this thread, and a lock another one holds stays held in the
+    child; a running non-daemon thread is someone's work in progress (a thread of
+    deliversim.tasks.threads, a caller's), while the daemon threads a library leaves idle
+    behind it (Dask's offload thread, a notebook kernel's I/O threads) wait on their own
+    queues and hold nothing the child's solve touches."""
+    others = [t for t in threading.enumerate() if t is not threading.current_thread()]
     return (sys.platform.startswith("linux") and workers > 1
-            and not multiprocessing.current_process().daemon and threading.active_count() == 1)
+            and not multiprocessing.current_process().daemon and all(t.daemon for t in others))
 
 
 def _detach(value, problems: list[CompiledPhase]):
