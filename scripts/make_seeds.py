@@ -124,9 +124,11 @@ def _stored_layout(pb, x: np.ndarray):
     raise ValueError(f"no layout of {x.size} entries with pb's splines")
 
 
-def resample_seeds(skel, kind: str) -> None:
+def resample_seeds(skel, kind: str, part: tuple[int, int] = (1, 1)) -> None:
     """Re-solve every stored seed of kind on the current problem from its solution
-    resampled to the current grid, and store it (polished)."""
+    resampled to the current grid, and store it (polished); part (i, n): only every n-th
+    seed from the i-th (n processes share the work). Seeds already on the current grid are
+    left alone, so an interrupted run picks up where it stopped."""
     from types import SimpleNamespace
 
     from deliversim.tasks.refine import resample
@@ -134,7 +136,8 @@ def resample_seeds(skel, kind: str) -> None:
     pb = {"transition_start": transition_problem(skel, transition_numerics("start"), "start"),
           "transition_stop": transition_problem(skel, transition_numerics("stop"), "stop"),
           "carry": carry_problem(skel, CarrySettings().numerics)}[kind]
-    for s in seeds.library(kind):
+    i, n = part
+    for s in seeds.library(kind)[i - 1::n]:
         if s.key == pb.structure_key:
             continue
         old = SimpleNamespace(layout=_stored_layout(pb, s.x))
@@ -154,10 +157,15 @@ def main() -> None:
     ap.add_argument("--fresh", action="store_true", help="delete the stored seeds first")
     ap.add_argument("--polish", action="store_true", help="only re-polish the stored seeds in place")
     ap.add_argument("--resample", metavar="KIND", help="re-solve KIND's seeds resampled to the current grid")
+    ap.add_argument("--part", default="1/1", metavar="I/N",
+                    help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
     skel = load_skeleton()
     if args.resample:
-        resample_seeds(skel, args.resample)
+        i, _, n = args.part.partition("/")
+        if not (i.isdigit() and n.isdigit() and 1 <= int(i) <= int(n)):
+            ap.error(f"--part must be I/N with 1 <= I <= N, got {args.part!r}")
+        resample_seeds(skel, args.resample, (int(i), int(n)))
         return
     if args.polish:
         repolish(skel)
