@@ -63,9 +63,9 @@ def test_q_qd_qdd_agree_with_their_finite_differences(delivery):
         assert np.abs((hi.qd - lo.qd) / (2 * h) - m.qdd).max() < 1e-3 * max(1.0, np.abs(m.qdd).max()), name
 
 
-# The carrying step and the stop have four samples per knot interval; between them the
-# root residual stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at
-# touch-down, 0.115 on two samples per knot interval). Seven per knot interval keep it
+# The walking phases have four samples per knot interval; between them the root residual
+# stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at touch-down, 0.115 on
+# two samples per knot interval). Seven per knot interval keep it
 # within 1 % (the slow test below; docs/findings/smooth_walking.md).
 DEFAULT_RESIDUAL_BW = 0.05
 
@@ -86,9 +86,26 @@ def test_root_residual_between_samples_is_small_and_zero_at_the_samples(dense, d
         assert np.abs(o.result.tau[:, :2]).max() < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="237 N around the first step's touch-down (docs/findings/smooth_walking.md)")
 def test_start_transition_residual_between_samples_is_small(dense, skeleton):
+    """Four samples per knot interval, as in the carrying step: 39 N (5.0 %; 225 N on two,
+    docs/findings/smooth_walking.md)."""
     assert _residual(dense, "transition_1") <= DEFAULT_RESIDUAL_BW * _weight(skeleton)
+
+
+def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lift_s(dense):
+    """Issue 15 item 6, on the dense output of the default delivery: no joint reaches
+    AT_LIMIT_SHARE of its strength in a walking phase (the left hip reached 126 % between
+    the start's samples on two samples per knot interval; now at most 83 %, the right knee
+    in the carrying step), and the spine's peak moment is the lift's or the unload's."""
+    from deliversim.ergonomics.summary import ergonomic_summary
+
+    e = ergonomic_summary(dense)
+    assert e["headline"]["at_limit"] == {}
+    walking = ("transition_1", "carry", "transition_2")
+    assert max(max(j["peak_share"] for j in e["phases"][p]["joints"].values()) for p in walking) < 0.9
+    spine = {p: v["spine"]["peak_abs_Nm"] for p, v in e["phases"].items()}
+    assert e["headline"]["spine_peak_Nm"] == pytest.approx(max(spine["lift"], spine["unload"]), rel=0.05)
+    assert max(spine[p] for p in walking) < max(spine["lift"], spine["unload"])
 
 
 @pytest.mark.slow

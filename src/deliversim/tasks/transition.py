@@ -44,7 +44,7 @@ from deliversim.tasks.settings import Numerics
 
 C_EFFORT = 1.0  # c_e of eq 6.1 (the thesis gives no value)
 C_DISCOMFORT = 1.0  # c_j of eq 6.1 (0.1 flings the legs and the arm: docs/findings/transitions.md)
-START_SAMPLES = 41  # two per knot interval of the start's 20
+START_SAMPLES = 81  # four per knot interval of the start's 20, as in the carrying step
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
 # The start's two steps, in fractions of the transition (on knots: 20 intervals):
 #   left    flat [0, 0.3], swing (0.3, 0.6), flat [0.6, 0.9], heel off on its ball [0.9, 1]
@@ -64,8 +64,9 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 def transition_numerics(kind: str) -> Numerics:
     """'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
     regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
-    control points, START_SAMPLES samples: two per knot interval, for its cold solves'
-    sake; its residual between samples is issue 15's)."""
+    control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
+    on two the root residual between samples reached 29 % of the weight and the left hip
+    126 % of its strength: docs/findings/smooth_walking.md)."""
     num = replace(carry_numerics(), max_iter=1500)
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind == "start" else num
 
