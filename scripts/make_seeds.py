@@ -30,7 +30,7 @@ from deliversim.tasks import seeds
 from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
-from deliversim.tasks.settings import LiftSettings, Numerics
+from deliversim.tasks.settings import UNLOAD_DEFAULTS, LiftSettings, Numerics
 from deliversim.tasks.transition import transition_numerics, transition_problem
 
 # (case name, weight N, speed m/s); in order: each one starts from the nearest already made.
@@ -175,6 +175,9 @@ def main() -> None:
             old.unlink()
     t0 = time.perf_counter()
     store(solve_lift(skel, LiftSettings()), "baseline")
+    # `deliversim unload` (the baseline reversed): from the lift's seed it took 683
+    # iterations through the homotopy, cold 28 (docs/findings/seeds.md).
+    store(solve_lift(skel, LiftSettings(**UNLOAD_DEFAULTS), phase="unload"), "unload")
     for case, weight, speed in CARRY_CASES:
         store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
     carried = {case for case, _, _ in CARRY_CASES}
