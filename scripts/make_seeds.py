@@ -160,11 +160,11 @@ def main() -> None:
     ap.add_argument("--part", default="1/1", metavar="I/N",
                     help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
+    i, _, n = args.part.partition("/")
+    if not (i.isdigit() and n.isdigit() and 1 <= int(i) <= int(n)):
+        ap.error(f"--part must be I/N with 1 <= I <= N, got {args.part!r}")
     skel = load_skeleton()
     if args.resample:
-        i, _, n = args.part.partition("/")
-        if not (i.isdigit() and n.isdigit() and 1 <= int(i) <= int(n)):
-            ap.error(f"--part must be I/N with 1 <= I <= N, got {args.part!r}")
         resample_seeds(skel, args.resample, (int(i), int(n)))
         return
     if args.polish:
