@@ -65,8 +65,8 @@ def test_q_qd_qdd_agree_with_their_finite_differences(delivery):
 
 # The walking phases have four samples per knot interval; between them the root residual
 # stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at touch-down, 0.115 on
-# two samples per knot interval). Seven per knot interval keep it
-# within 1 % (the slow test below; docs/findings/smooth_walking.md).
+# two samples per knot interval). Seven per knot interval keep it within 1 % (the slow
+# test below; docs/findings/smooth_walking.md).
 DEFAULT_RESIDUAL_BW = 0.05
 
 

@@ -3,7 +3,9 @@ solved in the forked child comes back whole, failures come back as failures."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import threading
 
 import numpy as np
 import pytest
@@ -77,22 +79,17 @@ def test_the_two_processes_count_iterations_on_one_line(skeleton, lift_pb, capfd
     assert counts == sorted(counts) and counts[-1] == len(counts) >= 2
 
 
+@contextlib.contextmanager
 def _beside_a_thread(daemon: bool):
-    """A context with one more thread running, idle (daemon or not)."""
-    import contextlib
-    import threading
-
-    @contextlib.contextmanager
-    def running():
-        stop = threading.Event()
-        other = threading.Thread(target=stop.wait, daemon=daemon)
-        other.start()
-        try:
-            yield
-        finally:
-            stop.set()
-            other.join()
-    return running()
+    """One more thread running, idle (daemon or not), while the block runs."""
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=daemon)
+    other.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        other.join()
 
 
 def test_beside_a_running_thread_both_run_in_threads(skeleton):
