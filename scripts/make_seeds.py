@@ -93,14 +93,8 @@ def store(o: PhaseOutcome, case: str) -> None:
 def repolish(skel) -> None:
     """Re-polish the stored seeds in place (the chain is not re-solved): each one whose
     re-solve takes more than POLISH_ITERATIONS or moves more than POLISH_MOVE."""
-    problems = {
-        "lift": lift_problem(skel, Numerics(), False),
-        "lift_from_state": lift_problem(skel, Numerics(), True),
-        "carry": carry_problem(skel, CarrySettings().numerics),
-        "transition_start": transition_problem(skel, transition_numerics("start"), "start"),
-        "transition_stop": transition_problem(skel, transition_numerics("stop"), "stop"),
-    }
-    for kind, pb in problems.items():
+    for kind, build in _problems(skel).items():
+        pb = build()
         for s in seeds.library(kind):
             params = pb.unpack_params(s.params)
             r = pb.solve(params, s.x, lam=(s.lam_x, s.lam_g), start=s.name)
@@ -111,40 +105,95 @@ def repolish(skel) -> None:
 
 
 def _stored_layout(pb, x: np.ndarray):
-    """The layout x was stored with: pb's with another number of samples (and check points)."""
+    """The layout x was stored with: pb's with another number of samples (and check and
+    balance points)."""
     from dataclasses import replace
 
-    for per in (pb.layout.checks_per_interval, 1, 2, 3, 4):
-        for n in range(pb.layout.n_ctrl - 2, 20 * pb.layout.n_samples):
-            lay = replace(pb.layout, n_samples=n, checks_per_interval=per)
-            if lay.size == x.size:
-                v = lay.unpack(x)
-                if np.allclose(lay.pack(v["C"], v["F"], v["T"], v["extra"]), x, atol=1e-6):
-                    return lay
+    for balance in dict.fromkeys((pb.layout.balance_per_interval, 0)):
+        for per in (pb.layout.checks_per_interval, 1, 2, 3, 4):
+            for n in range(pb.layout.n_ctrl - 2, 20 * pb.layout.n_samples):
+                lay = replace(pb.layout, n_samples=n, checks_per_interval=per, balance_per_interval=balance)
+                if lay.size == x.size:
+                    v = lay.unpack(x)
+                    if np.allclose(lay.pack(v["C"], v["F"], v["T"], v["extra"]), x, atol=1e-6):
+                        return lay
     raise ValueError(f"no layout of {x.size} entries with pb's splines")
+
+
+def _problems(skel, numerics: dict | None = None) -> dict:
+    """The seeded problems by kind, on their default numerics or with those fields replaced."""
+    from dataclasses import replace
+
+    def num(n: Numerics) -> Numerics:
+        return replace(n, **(numerics or {}))
+
+    return {
+        "lift": lambda: lift_problem(skel, num(Numerics()), False),
+        "lift_from_state": lambda: lift_problem(skel, num(Numerics()), True),
+        "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
+        "transition_start": lambda: transition_problem(skel, num(transition_numerics("start")), "start"),
+        "transition_stop": lambda: transition_problem(skel, num(transition_numerics("stop")), "stop"),
+    }
+
+
+def _carried_multipliers(old, pb, s) -> tuple[np.ndarray, np.ndarray] | None:
+    """The seed's multipliers on pb, whose grid is the old problem's plus constraints of
+    its own (the balance points): each constraint group and variable block pb shares with
+    old keeps its multipliers, the new ones start at 0. None where the grids differ."""
+    lay_o, lay_n = old.layout, pb.layout
+    if s.lam_x.size != lay_o.size or s.lam_g.size != len(old.g_names):
+        return None
+    lam_x = np.zeros(lay_n.size)
+    so, sn = lay_o.slices(), lay_n.slices()
+    for k, sl in so.items():
+        if sl.stop == sl.start:  # a block old does not have (its balance points)
+            continue
+        if sl.stop - sl.start != sn[k].stop - sn[k].start:
+            return None
+        lam_x[sn[k]] = s.lam_x[sl]
+    names_o, names_n = np.array(old.g_names), np.array(pb.g_names)
+    lam_g = np.zeros(len(names_n))
+    for name in dict.fromkeys(old.g_names):
+        io, i_n = np.flatnonzero(names_o == name), np.flatnonzero(names_n == name)
+        if len(io) != len(i_n):
+            return None
+        lam_g[i_n] = s.lam_g[io]
+    return lam_x, lam_g
 
 
 def resample_seeds(skel, kind: str, part: tuple[int, int] = (1, 1)) -> None:
     """Re-solve every stored seed of kind on the current problem from its solution
     resampled to the current grid, and store it (polished); part (i, n): only every n-th
-    seed from the i-th (n processes share the work). Seeds already on the current grid are
-    left alone, so an interrupted run picks up where it stopped."""
+    seed from the i-th (n processes share the work). Where only balance points were added
+    (the same samples) the solve starts from the seed's multipliers too. Seeds already on
+    the current grid are left alone, so an interrupted run picks up where it stopped."""
     from types import SimpleNamespace
 
     from deliversim.tasks.refine import resample
 
-    pb = {"transition_start": transition_problem(skel, transition_numerics("start"), "start"),
-          "transition_stop": transition_problem(skel, transition_numerics("stop"), "stop"),
-          "carry": carry_problem(skel, CarrySettings().numerics)}[kind]
+    pb = _problems(skel)[kind]()
+    without_balance = None
     i, n = part
     for s in seeds.library(kind)[i - 1::n]:
         if s.key == pb.structure_key:
             continue
         old = SimpleNamespace(layout=_stored_layout(pb, s.x))
         params = pb.unpack_params(s.params)
-        r = pb.solve(params, resample(old, s.x, pb), start=f"{s.name} resampled")
+        lam = None
+        if old.layout.n_samples == pb.layout.n_samples and old.layout.n_balance == 0 < pb.layout.n_balance:
+            without_balance = without_balance or _problems(skel, {"balance_checks": 0})[kind]()
+            lam = _carried_multipliers(without_balance, pb, s)
+        x0 = resample(old, s.x, pb)
+        r = pb.solve(params, x0, lam=lam, start=f"{s.name} resampled")
         if not r.success:
-            print(f"  {kind:<18} {s.name}: FAILED from its resampled solution ({r.status}, {r.iterations} it)")
+            # From the neighbours already on the current grid (a blend or the nearest), as
+            # a delivery would start (140 N, 1.0 m/s's start transition: 1500 iterations
+            # from its own resampled solution, 28 from its neighbour's).
+            print(f"  {kind:<18} {s.name}: failed from its resampled solution ({r.status}, {r.iterations} it);"
+                  " from the current seeds", flush=True)
+            r = seeds.solve_from_seed_or_guess(kind, pb, params, lambda x0=x0: x0, exclude=(s.name,))
+        if not r.success:
+            print(f"  {kind:<18} {s.name}: FAILED ({r.status}, {r.iterations} it from {r.start})")
             continue
         r = polish(pb, params, r)
         seeds.save(kind, s.name.split("__", 1)[1], pb, params, r)
@@ -157,6 +206,9 @@ def main() -> None:
     ap.add_argument("--fresh", action="store_true", help="delete the stored seeds first")
     ap.add_argument("--polish", action="store_true", help="only re-polish the stored seeds in place")
     ap.add_argument("--resample", metavar="KIND", help="re-solve KIND's seeds resampled to the current grid")
+    ap.add_argument("--deliveries", metavar="CASES",
+                    help="only re-solve these deliveries of the grid (comma-separated, e.g. 80N_1.2) from the "
+                         "stored seeds and store their phases (after --resample: the chain made consistent)")
     ap.add_argument("--part", default="1/1", metavar="I/N",
                     help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
@@ -170,6 +222,14 @@ def main() -> None:
     if args.polish:
         repolish(skel)
         return
+    if args.deliveries:
+        wanted = args.deliveries.split(",")
+        unknown = sorted(set(wanted) - {case for case, _ in DELIVERIES})
+        if unknown:
+            ap.error(f"--deliveries: {', '.join(unknown)} not in the grid; allowed: "
+                     f"{', '.join(case for case, _ in DELIVERIES)}")
+        solve_deliveries(skel, [(c, st) for c, st in DELIVERIES if c in wanted])
+        return
     if args.fresh:
         for old in seeds.SEED_DIR.glob("*.npz"):
             old.unlink()
@@ -180,8 +240,14 @@ def main() -> None:
     store(solve_lift(skel, LiftSettings(**UNLOAD_DEFAULTS), phase="unload"), "unload")
     for case, weight, speed in CARRY_CASES:
         store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
+    solve_deliveries(skel, DELIVERIES)
+    print(f"done in {time.perf_counter() - t0:.0f} s")
+
+
+def solve_deliveries(skel, deliveries) -> None:
+    """Solve each (case, DeliverySettings) from the stored seeds and store its phases."""
     carried = {case for case, _, _ in CARRY_CASES}
-    for case, settings in DELIVERIES:
+    for case, settings in deliveries:
         try:
             out = solve_delivery(skel, settings)
         except SolveFailedError as e:  # reported, not stored; the grid has a hole there
@@ -192,7 +258,6 @@ def main() -> None:
                 store(out.phases[name], case)
         if settings.speed == GRID_SPEEDS[0] and settings.weight != LiftSettings().weight:
             store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
-    print(f"done in {time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":

@@ -112,7 +112,7 @@ def test_convex_hull_bounds_a_profile_for_all_time():
 
 def test_solved_lift_keeps_its_spline_joints_inside_the_limits_for_all_time(skeleton):
     """The joint limits are bounds on the control points (tasks.problem), so the spline DOFs
-    of a solved lift are inside Table 2.3 on a dense grid, not only at the 25 samples."""
+    of a solved lift are inside Table 2.3 on a dense grid, not only at the 26 samples."""
     skel, s = skeleton, LiftSettings()
     out = solve_lift(skel, s)
     pb = lift_problem(skel, s.numerics, False)

@@ -56,6 +56,7 @@ BAD = [
     ("[numerics]\nn_ctrl = 2\n", "[numerics] n_ctrl = 2 is out of range; allowed: [4, 60]"),
     ("[numerics]\nmax_iter = 2.5\n", "[numerics] max_iter = 2.5 must be an integer"),
     ("[numerics]\ntol = 0\n", "[numerics] tol = 0 is out of range"),
+    ("[numerics]\nbalance_checks = -1\n", "[numerics] balance_checks = -1 is out of range; allowed: [0, 9]"),
     ("[numerics]\nmu_strategy = 'fast'\n", "[numerics] mu_strategy = 'fast' is not allowed; allowed: adaptive"),
     ("[niosh]\ncoupling = 'great'\n", "[niosh] coupling = 'great' is not allowed; allowed: good, fair, poor"),
     ("[niosh]\nfrequency = 40\n", "[niosh] frequency = 40 is out of range; allowed: [0, 15]"),

@@ -154,7 +154,7 @@ def _dense(ctrl, cmap, T: float, t: np.ndarray):
 
 def test_solved_lift_keeps_the_feet_planted_between_samples_too(skel, solved_baseline):
     """Heel, ball and toe of both feet stay at their floor positions within 1e-9 m on a grid
-    80 times denser than the 25 samples the constraints hold at."""
+    about 80 times denser than the 26 samples the constraints hold at."""
     out, ctrl, cmap = solved_baseline
     T = out.result.duration
     t = np.linspace(0.0, T, 1921)

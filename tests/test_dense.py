@@ -3,8 +3,6 @@ consistency, the root residual between samples and smooth contact forces."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -14,6 +12,7 @@ from deliversim.motion.io import read_trajectory_csv, write_trajectory_csv
 from deliversim.tasks.carry import CarrySettings, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase, max_root_residual
+from deliversim.tasks.settings import Numerics
 
 
 @pytest.fixture(scope="module")
@@ -63,33 +62,44 @@ def test_q_qd_qdd_agree_with_their_finite_differences(delivery):
         assert np.abs((hi.qd - lo.qd) / (2 * h) - m.qdd).max() < 1e-3 * max(1.0, np.abs(m.qdd).max()), name
 
 
-# The walking phases have four samples per knot interval; between them the root residual
-# stays within DEFAULT_RESIDUAL_BW (it was 0.29 with forces jumping at touch-down, 0.115 on
-# two samples per knot interval). Seven per knot interval keep it within 1 % (the slow
-# test below; docs/findings/smooth_walking.md).
-DEFAULT_RESIDUAL_BW = 0.05
+# Issue 15 item 2: every row balanced within 1 % of the body weight. Zero at the samples,
+# bounded at a balance point between each two (Numerics.balance_checks, balance_tolerance);
+# before, 2-5 % between the samples (docs/findings/smooth_walking.md).
+RESIDUAL_BW = 0.01
 
 
-def _residual(dense, phase) -> float:
-    return float(np.abs(dense.tau[dense.phase == phase, :2]).max())
+def _at_1khz(o, name):
+    """A solved phase evaluated from the solution at 1 kHz, five times the output's rate."""
+    return evaluate_phase(o, np.linspace(0.0, o.result.duration, int(o.result.duration * 1000) + 1), name)
 
 
-def test_root_residual_between_samples_is_small_and_zero_at_the_samples(dense, delivery, skeleton):
-    """Carrying steps and the stop within DEFAULT_RESIDUAL_BW between samples (21 and 29 N at
-    the defaults), the lift and the unload within 3 % (16 and 14 N); zero at the samples."""
+def test_every_phase_is_balanced_within_one_percent_between_samples_and_exactly_at_them(delivery, skeleton):
+    """Root residual force (N) and moment (N m per metre of the body weight's lever) in
+    every phase at 1 kHz within 1 % of the body weight (7.85 N), and zero at the samples."""
     w = _weight(skeleton)
-    for phase in ("carry", "transition_2"):
-        assert _residual(dense, phase) <= DEFAULT_RESIDUAL_BW * w, phase
-    for phase in ("lift", "unload"):
-        assert _residual(dense, phase) <= 0.03 * w, phase
-    for o, _, _, _ in delivery.parts:
-        assert np.abs(o.result.tau[:, :2]).max() < 1e-6
+    for o, _, _, name in delivery.parts:
+        m = _at_1khz(o, name)
+        assert max_root_residual(m) <= RESIDUAL_BW * w, name
+        assert np.abs(m.tau[:, 2]).max() <= RESIDUAL_BW * w, name
+        assert np.abs(o.result.tau[:, :3]).max() < 1e-6, name
 
 
-def test_start_transition_residual_between_samples_is_small(dense, skeleton):
-    """Four samples per knot interval, as in the carrying step: 39 N (5.0 %; 225 N on two,
-    docs/findings/smooth_walking.md)."""
-    assert _residual(dense, "transition_1") <= DEFAULT_RESIDUAL_BW * _weight(skeleton)
+def test_the_balance_points_bound_what_the_output_shows_there(delivery, skeleton):
+    """The constraint at the balance points is the dense output's own residual there (the
+    same splines, the same linear forces), and within its band."""
+    from deliversim.tasks.problem import check_points
+
+    w = _weight(skeleton)
+    for o, _, _, name in delivery.parts:
+        pb, lay = o.problem, o.problem.layout
+        assert lay.n_balance == lay.n_samples - 1, name
+        g, unit = (np.asarray(v).ravel() for v in pb.g_fn(o.result.x, pb.pack_params(o.params)))
+        rows = np.array(pb.g_names) == "root_residual_between"
+        constrained = (g * unit)[rows].reshape((lay.n_balance, 3), order="F")
+        s_b = check_points(lay.n_samples, lay.balance_per_interval)
+        shown = evaluate_phase(o, s_b * o.result.duration, name).tau[:, :3]
+        assert np.abs(constrained - shown).max() < 1e-6, name
+        assert np.abs(shown).max() <= Numerics().balance_tolerance * w + 1e-6, name
 
 
 def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lift_s(dense):
@@ -109,14 +119,11 @@ def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lif
 
 
 @pytest.mark.slow
-def test_seven_samples_per_knot_interval_keep_the_residual_within_one_percent(skeleton):
-    """The carrying step on a dense grid (docs/findings/smooth_walking.md: six per knot
-    interval give 1.05 % in the lower optimum that the cold start now finds), from the
-    automatic guess (through the two-samples-per-knot problem)."""
-    num = replace(CarrySettings().numerics, n_samples=71, checks_per_interval=1)
-    out = solve_carry(skeleton, CarrySettings(numerics=num), exclude_seeds=("carry__80N_1.2",))
-    m = evaluate_phase(out, np.linspace(0.0, out.result.duration, 1001))
-    assert max_root_residual(m) <= 0.01 * _weight(skeleton)
+@pytest.mark.parametrize(("weight", "speed"), [(80.0, 1.0), (80.0, 1.4), (160.0, 1.2)])
+def test_the_other_cases_carrying_steps_are_balanced_within_one_percent(skeleton, weight, speed):
+    """The thesis's other carrying cases (seeded), at 1 kHz: within 1 % of the body weight."""
+    out = solve_carry(skeleton, CarrySettings(weight=weight, speed=speed))
+    assert max_root_residual(_at_1khz(out, "carry")) <= RESIDUAL_BW * _weight(skeleton)
 
 
 def test_summary_reports_the_largest_root_residual(dense, delivery, skeleton):

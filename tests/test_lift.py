@@ -15,6 +15,7 @@ from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.dynamics.numeric import inverse_dynamics
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, SIDES
 from deliversim.tasks.contact import BOX_CLEARANCE
+from deliversim.tasks.dense import evaluate_phase, max_root_residual
 from deliversim.tasks.lift import SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.settings import (
     REACH_TOL,
@@ -118,6 +119,27 @@ def test_dynamics_balance_and_limits_hold_at_every_sample(name, skel, solved):
     fy, fz = m.f_contact[:, 0::2], m.f_contact[:, 1::2]
     assert fz.min() >= -1e-9  # the floor only pushes
     assert np.all(np.abs(fy) <= skel.friction * fz + 1e-6)  # friction cone, per point
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_balanced_within_one_percent_between_the_samples(name, skel, solved):
+    """Issue 15 item 2 in every thesis case: the root residual between the samples, at
+    1 kHz from the solution, within 1 % of the body weight (at most 6.3 N, the 0.6 s lift)."""
+    o = solved(name)
+    m = evaluate_phase(o, np.linspace(0.0, o.result.duration, 1001))
+    assert max_root_residual(m) <= 0.01 * skel.total_mass * skel.gravity
+
+
+def test_the_thesis_collocation_stays_selectable(skel):
+    """[numerics] n_samples = 25, balance_checks = 0: balanced at the samples only, as in
+    the thesis; its knots fall between samples, where the residual reaches 2 % of the body
+    weight (docs/findings/smooth_walking.md), what the default grid removes."""
+    o = solve_lift(skel, LiftSettings(numerics=Numerics(n_samples=25, balance_checks=0)))
+    pb = o.problem
+    assert pb.layout.n_balance == 0 and "root_residual_between" not in pb.g_names
+    assert np.abs(o.result.tau[:, :3]).max() < 1e-6
+    m = evaluate_phase(o, np.linspace(0.0, o.result.duration, 1001))
+    assert max_root_residual(m) > 0.015 * skel.total_mass * skel.gravity
 
 
 @pytest.mark.parametrize("name", CASES)

@@ -41,6 +41,8 @@ NUMERICS_RANGES = {
     "torque_rate": (0.0, 1.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
+    "balance_checks": (0, 9),
+    "balance_tolerance": (1e-6, 0.1),
 }
 NUMERICS_CHOICES = {"mu_strategy": ("adaptive", "monotone")}  # IPOPT's barrier update rules
 NIOSH_RANGES = {"frequency": (0.0, 15.0), "asymmetry_deg": (0.0, 180.0)}

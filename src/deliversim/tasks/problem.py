@@ -16,11 +16,17 @@ Decision vector layout (the ``Layout`` below unpacks it; never use stride arithm
                         of f_contact
     T   ()              duration (s), only when the task frees it
     extra (k,)          task-specific variables (e.g. the carried box offset)
+    B   (KB, 3 n_ind)   u, u', u'' at the KB = b (S - 1) balance points between the
+                        samples (b = Numerics.balance_checks; none by default), lifted
+    FB  (KB, 12)        the contact forces there (scaled), linear between the samples,
+                        lifted
 
 Each task adds constraints in terms of the sampled q, qd, qdd (S, 14), tau (S, 14) and
 the named point positions; the builder owns joint limits (for all time, on the control
 points), torque limits (at samples), the root residual (= 0 at samples), unilateral
-normal forces and the friction cone (at samples, per contact point).
+normal forces and the friction cone (at samples, per contact point). With balance points
+the root residual and the torque limits also hold between the samples, where the forces
+are linear: a convex combination of the samples', so unilateral and inside the cone.
 """
 
 from __future__ import annotations
@@ -55,10 +61,15 @@ class Layout:
     n_extra: int
     n_ind: int = N_DOF
     checks_per_interval: int = 1
+    balance_per_interval: int = 0
 
     @property
     def n_check(self) -> int:
         return len(check_points(self.n_samples, self.checks_per_interval))
+
+    @property
+    def n_balance(self) -> int:
+        return len(check_points(self.n_samples, self.balance_per_interval)) if self.balance_per_interval else 0
 
     @property
     def sizes(self) -> dict[str, int]:
@@ -69,6 +80,8 @@ class Layout:
             "F": self.n_samples * 2 * N_CONTACT,
             "T": int(self.free_duration),
             "extra": self.n_extra,
+            "B": self.n_balance * 3 * self.n_ind,
+            "FB": self.n_balance * 2 * N_CONTACT,
         }
 
     def slices(self) -> dict[str, slice]:
@@ -94,6 +107,8 @@ class Layout:
             "F": reshape(x[sl["F"]], self.n_samples, 2 * N_CONTACT),
             "T": x[sl["T"]][0] if self.free_duration else None,
             "extra": x[sl["extra"]],
+            "B": reshape(x[sl["B"]], self.n_balance, 3 * self.n_ind),
+            "FB": reshape(x[sl["FB"]], self.n_balance, 2 * N_CONTACT),
         }
         return out
 
@@ -107,6 +122,11 @@ class Layout:
         if self.free_duration:
             parts.append([T])
         parts.append(np.asarray(extra, dtype=float))
+        if self.n_balance:
+            s_b = check_points(self.n_samples, self.balance_per_interval)
+            B0, B1, B2 = basis(self.n_ctrl, s_b)
+            parts.append(np.hstack([B0 @ C, B1 @ C, B2 @ C]).ravel(order="F"))
+            parts.append((linear_interpolation(self.n_samples, s_b) @ np.asarray(F)).ravel(order="F"))
         return np.concatenate([np.asarray(p, dtype=float) for p in parts])
 
 
@@ -116,6 +136,12 @@ def check_points(n_samples: int, per_interval: int) -> np.ndarray:
     s = np.linspace(0.0, 1.0, n_samples)
     fractions = np.arange(1, per_interval + 1) / (per_interval + 1)
     return np.concatenate([s[:-1] + f * np.diff(s) for f in fractions])
+
+
+def linear_interpolation(n_samples: int, s: np.ndarray) -> np.ndarray:
+    """(len(s), S) matrix: values at normalised times s, linear between S uniform samples."""
+    grid = np.linspace(0.0, 1.0, n_samples)
+    return np.stack([np.interp(s, grid, e) for e in np.eye(n_samples)], axis=1)
 
 
 _SAMPLE_FUNCTIONS: dict[tuple, tuple[Skeleton, ca.Function, ca.Function]] = {}
@@ -150,20 +176,22 @@ def per_sample_functions(skel: Skeleton, coords: CoordinateMap) -> tuple[ca.Func
     return sample, check
 
 
-def sample_block(pb: PhaseProblem, free_duration: bool) -> SampledBlock:
-    """The per-sample quantities at the S samples, from the lifted U and the forces F."""
+def sample_block(pb: PhaseProblem, free_duration: bool, u_block: str = "U", f_block: str = "F") -> SampledBlock:
+    """The per-sample quantities at the S samples, from the lifted U and the forces F (or
+    at the balance points, from B and FB)."""
     lay, sl = pb.layout, pb.layout.slices()
-    S, n = lay.n_samples, lay.n_ind
+    n = lay.n_ind
+    S = lay.n_samples if u_block == "U" else lay.n_balance
     sample, _ = per_sample_functions(pb.skel, pb.coords)
     k = np.arange(S)
-    rows = [sl["U"].start + c * S + k for c in range(3 * n)]
-    rows += [sl["F"].start + c * S + k for c in range(2 * N_CONTACT)]
+    rows = [sl[u_block].start + c * S + k for c in range(3 * n)]
+    rows += [sl[f_block].start + c * S + k for c in range(2 * N_CONTACT)]
     rows.append(np.full(S, sl["T"].start if free_duration else -1))
     rows += [np.full(S, -1)] * 3
     z_p = [None] * (3 * n + 2 * N_CONTACT)
     z_p += [None if free_duration else ("duration", 0), ("box_mass", 0), ("ankle_y", 0), ("ankle_y", 1)]
     fn = sample_functions(sample)
-    return SampledBlock(fn, ca.SX.sym("w", fn.n_out, S), np.array(rows), tuple(z_p))
+    return SampledBlock(fn, ca.SX.sym(f"w_{u_block}", fn.n_out, S), np.array(rows), tuple(z_p))
 
 
 def check_block(pb: PhaseProblem) -> SampledBlock:
@@ -206,10 +234,12 @@ class PhaseProblem:
             n_extra,
             self.coords.n_independent,
             numerics.checks_per_interval,
+            numerics.balance_checks,
         )
         self.x = ca.SX.sym("x", self.layout.size)
         v = self.layout.unpack(self.x)
         self.C, self.extra, self._M = v["C"], v["extra"], v["M"]
+        self._B, self._FB = v["B"], v["FB"]
         self._params: dict[str, ca.SX] = {}
         self.T = v["T"] if free_duration else self.param("duration")
         self.box_mass = self.param("box_mass")
@@ -377,9 +407,43 @@ class PhaseProblem:
         # Rate penalties: forces and torques change smoothly, as in people (Rebula & Kuo 2015
         # found a force-rate cost essential for human-like GRF); sums over the sample
         # intervals of (rate)^2 dt with the rate a finite difference.
+        if lay.n_balance:
+            self._balance_between_samples(rng)
         self.force_rate = self.rate_integral(self.F_scaled)
         self.torque_rate = self.rate_integral(self.tau_active[:, act] / rng_S)
         self.add_objective(self.num.force_rate * self.force_rate + self.num.torque_rate * self.torque_rate)
+
+    def _balance_between_samples(self, rng: np.ndarray) -> None:
+        """The root residual and the torque limits at the balance points between the
+        samples too (docs/findings/smooth_walking.md): the motion there is the splines', the
+        forces linear between the samples' (lifted as B and FB, tied by linear equalities)."""
+        lay = self.layout
+        s_b = check_points(lay.n_samples, lay.balance_per_interval)
+        for k, N in enumerate(basis(lay.n_ctrl, s_b)):
+            part = self._B[:, k * lay.n_ind : (k + 1) * lay.n_ind]
+            self.equal(f"spline_balance_{k}", part - ca.mtimes(ca.DM(N), self.C))
+        L = ca.DM(linear_interpolation(lay.n_samples, s_b))
+        self.equal("force_balance_points", self._FB - ca.mtimes(L, self.F_scaled))
+        block = sample_block(self, lay.free_duration, "B", "FB")
+        self._blocks.append(block)
+        w = block.symbols.T
+        q, tau = w[:, :N_DOF], w[:, 3 * N_DOF : 4 * N_DOF]
+        active = tau - passive_torques(q, xp=ca) if self.num.passive_moments else tau
+        act, K = list(ACTUATED_DOFS), lay.n_balance
+        self.constrain(
+            "torque_limits_between",
+            active[:, act] / ca.DM(np.tile(rng, (K, 1))),
+            np.tile(self.skel.tau_lower[act] / rng, (K, 1)),
+            np.tile(self.skel.tau_upper[act] / rng, (K, 1)),
+            unit=np.tile(rng, (K, 1)),
+        )
+        # Within a band, not zero: balance at the samples is exact, between them the forces
+        # are linear and the motion a spline, and asking both to agree exactly there too
+        # over-constrains the motion (docs/findings/smooth_walking.md). Force rows in N,
+        # the moment row in N m, in units of the body weight (N; N m per metre).
+        body_weight = self.skel.total_mass * self.skel.gravity
+        tol = self.num.balance_tolerance
+        self.constrain("root_residual_between", tau[:, :3] / body_weight, -tol, tol, unit=body_weight)
 
     def independent_at(self, row: int):
         """(u, ud) of the independent coordinates at sample row, each (n_ind, 1) SX."""
@@ -528,7 +592,10 @@ class CompiledPhase:
         """Hash of the NLP's structure (sizes, constraint names and bounds): a stored seed
         fits this problem only when its key is equal."""
         h = hashlib.sha256()
-        h.update(repr((self.layout.sizes, self.param_sizes, self.g_names)).encode())
+        # Balance blocks enter only where there are any: the keys of the stored seeds of
+        # problems without them stay as they were.
+        sizes = {k: v for k, v in self.layout.sizes.items() if v or k not in ("B", "FB")}
+        h.update(repr((sizes, self.param_sizes, self.g_names)).encode())
         for a in (self.lbg, self.ubg, self.lbx, self.ubx):
             h.update(np.where(np.isfinite(a), np.round(a, 12), a).tobytes())
         return h.hexdigest()[:16]

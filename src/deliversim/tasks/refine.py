@@ -20,8 +20,12 @@ COARSE_SAMPLES_PER_KNOT = 2
 
 
 def coarse_numerics(num: Numerics) -> Numerics:
-    """The same numerics with two samples per knot interval (and a check point between)."""
-    return replace(num, n_samples=COARSE_SAMPLES_PER_KNOT * (num.n_ctrl - 3) + 1, checks_per_interval=3)
+    """The same numerics with two samples per knot interval (and three check points
+    between), balanced at the samples only: a start for the fine grid, whose balance points
+    bound the residual between its samples (on this coarse grid they would bind a motion
+    that the fine one does not have to make)."""
+    n = COARSE_SAMPLES_PER_KNOT * (num.n_ctrl - 3) + 1
+    return replace(num, n_samples=n, checks_per_interval=3, balance_checks=0)
 
 
 def resample(coarse: CompiledPhase, x: np.ndarray, fine: CompiledPhase) -> np.ndarray:

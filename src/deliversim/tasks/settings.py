@@ -43,7 +43,11 @@ class Numerics:
     """
 
     n_ctrl: int = 8
-    n_samples: int = 25
+    # 26: five samples per knot interval, so every knot (where the accelerations' slopes
+    # change) is a sample; 25 put the knots between samples and the forces, linear there,
+    # could not follow them (16 N of root residual between the lift's samples, against
+    # 6 N; docs/findings/smooth_walking.md).
+    n_samples: int = 26
     max_iter: int = 500
     tol: float = 1e-8
     constr_viol_tol: float = 1e-10  # scaled units; the root residual is in body weights (1e-10 BW ~ 1e-7 N)
@@ -52,6 +56,13 @@ class Numerics:
     mu_strategy: str = "adaptive"  # IPOPT barrier update
     mu_init: float = 0.1
     checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
+    # Balance points inside each sample interval where the root residual (within
+    # balance_tolerance body weights; N, and N m per m) and the torque limits hold too,
+    # the forces linear between the samples: so that the motion is balanced between the
+    # samples within 1 % of the body weight (issue 15). 0: at the samples only, as the
+    # thesis (docs/findings/smooth_walking.md).
+    balance_checks: int = 1
+    balance_tolerance: float = 0.008
     # Rate penalties (docs/findings/smooth_walking.md): weights of int (dF/dt / weight)^2 dt
     # over the contact forces and of int (dtau/dt / torque range)^2 dt over the actuated
     # joints (1/s; forces piecewise linear between samples). 0 in lifts, as in the thesis.
