@@ -146,7 +146,7 @@ def test_phases_solved_in_parallel_give_the_sequential_answer(skeleton, monkeypa
     solves them one after the other, from the same starts, to the same motion."""
     from deliversim.tasks import threads, workers
 
-    settings = DeliverySettings(weight=90.0, speed=1.1)
+    settings = DeliverySettings(weight=100.0, speed=1.1)  # a stored chain: the test is the workers, not the solves
     monkeypatch.setenv(threads.ENV, "2")
     assert workers.can_fork(2)  # processes, not the threads' fallback
     parallel = solve_delivery(skeleton, settings)

@@ -9,10 +9,11 @@ import pytest
 from deliversim.dynamics.functions import dynamics_functions
 from deliversim.jobs import summary
 from deliversim.motion.io import read_trajectory_csv, write_trajectory_csv
-from deliversim.tasks.carry import CarrySettings, solve_carry
+from deliversim.tasks.carry import CarrySettings, carry_numerics, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase, max_root_residual
 from deliversim.tasks.settings import Numerics
+from deliversim.tasks.transition import transition_numerics
 
 
 @pytest.fixture(scope="module")
@@ -117,6 +118,20 @@ def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lif
     assert e["headline"]["spine_peak_Nm"] == pytest.approx(max(spine["lift"], spine["unload"]), rel=0.05)
     assert max(spine[p] for p in walking) < max(spine["lift"], spine["unload"])
 
+
+PELVIS_HUMAN_ACCELERATION = 20.0  # rad/s^2: the pelvis tilts ~4 deg over a stride (~5 rad/s^2 at its harmonics)
+
+
+def test_the_pelvis_does_not_rock_from_knot_to_knot_in_walking(delivery):
+    """At 1 kHz in every walking phase the pelvis pitch accelerates less than
+    PELVIS_HUMAN_ACCELERATION; without Numerics.pelvis_acceleration the optimum rocked it
+    +-4 deg at 8 Hz (290 rad/s^2 in the start, 68 in the carrying step), the spine
+    counter-rotating, for 1 % of the objective (docs/findings/smooth_walking.md)."""
+    assert carry_numerics().pelvis_acceleration > 0 and transition_numerics("start").pelvis_acceleration > 0
+    for o, _, _, name in delivery.parts:
+        if name in ("transition_1", "carry", "transition_2"):
+            m = evaluate_phase(o, np.linspace(0.0, o.result.duration, int(o.result.duration * 1000) + 1), name)
+            assert np.abs(m.qdd[:, 2]).max() < PELVIS_HUMAN_ACCELERATION, name
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("weight", "speed"), [(80.0, 1.0), (80.0, 1.4), (160.0, 1.2)])

@@ -25,14 +25,32 @@ def _problem(skel, kind):
     }[kind]()
 
 
+# Every seed's structure is checked; every RESOLVE_EVERY-th one (and its default case) is
+# re-solved in the fast suite (the start's 24 took 115 s), all of them in the slow one.
+RESOLVE_EVERY = 4
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_shipped_seeds_fit_and_are_converged_points(skeleton, kind):
-    """Stale seeds (a problem changed its structure) fail here: rerun scripts/make_seeds.py."""
+    """Stale seeds (a problem changed its structure or its objective) fail here: rerun
+    scripts/make_seeds.py."""
+    _check_seeds(skeleton, kind, RESOLVE_EVERY)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_shipped_seed_is_a_converged_point(skeleton, kind):
+    _check_seeds(skeleton, kind, 1)
+
+
+def _check_seeds(skeleton, kind: str, every: int) -> None:
     pb = _problem(skeleton, kind)
     lib = seeds.library(kind)
     assert lib, f"no seeds for {kind}"
     for s in lib:
         assert s.key == pb.structure_key, f"{s.name} is stale: rerun scripts/make_seeds.py"
+    default = ("__80N_1.2", "__baseline")
+    for s in [s for k, s in enumerate(lib) if k % every == 0 or s.name.endswith(default)]:
         r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
         assert r.success, (s.name, r.status)
         assert r.iterations <= 10, (s.name, r.iterations)
@@ -99,7 +117,10 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
     assert blended.result.objective <= plain.result.objective * (1 + 1e-9)
     assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-4)
     again = pb.solve(plain.params, plain.result.x)
-    assert again.success and again.objective == pytest.approx(blended.result.objective, rel=1e-8)
+    # The same optimum: neighbouring ones lie ~1e-5 apart in objective (docs/findings/seeds.md),
+    # two solves of one optimum from different starts agree to IPOPT's tolerance (~5e-8).
+    assert again.success and again.objective == pytest.approx(blended.result.objective, rel=1e-6)
+    np.testing.assert_allclose(pb.layout.unpack(again.x)["C"], pb.layout.unpack(blended.result.x)["C"], atol=1e-3)
 
 
 def test_at_a_seed_the_blend_is_that_seed(skeleton):

@@ -39,6 +39,7 @@ NUMERICS_RANGES = {
     "force_regularisation": (0.0, 1.0),
     "force_rate": (0.0, 1.0),
     "torque_rate": (0.0, 1.0),
+    "pelvis_acceleration": (0.0, 10.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
     "balance_checks": (0, 9),

@@ -67,6 +67,7 @@ LANDINGS = ("flat", "heel")  # the thesis's flat touch-down; on the heel, toes u
 CARRY_SAMPLES = 41
 FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
 TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
+PELVIS_ACCELERATION = 1e-2  # weight of the pelvis pitch acceleration in walking (Numerics.pelvis_acceleration)
 C_DISCOMFORT_CARRY = 0.1  # c_j of the carrying step (leg joints only; the transitions use 1)
 LEG_DOFS = tuple(range(6, 14))
 BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pelvis
@@ -101,9 +102,9 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 
 def carry_numerics() -> Numerics:
     """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), CARRY_SAMPLES
-    samples, force and torque rates penalised. Six samples per knot interval keep the root
-    residual between samples within ~1 % of the weight, four (the default, for speed)
-    within ~3 % (docs/findings/smooth_walking.md).
+    samples, force and torque rates and the pelvis's pitch acceleration penalised. Six
+    samples per knot interval keep the root residual between samples within ~1 % of the
+    weight, four (the default, for speed) within ~3 % (docs/findings/smooth_walking.md).
 
     Force regularisation 1e-2 (1e-4 for the lift): double support leaves the split between
     the feet flatter (docs/findings/carrying.md). The legs are checked against
@@ -116,6 +117,7 @@ def carry_numerics() -> Numerics:
         checks_per_interval=3,
         force_rate=FORCE_RATE,
         torque_rate=TORQUE_RATE,
+        pelvis_acceleration=PELVIS_ACCELERATION,
     )
 
 

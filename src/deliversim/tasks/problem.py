@@ -42,13 +42,17 @@ import numpy as np
 from deliversim.dynamics.functions import CONTACT_KEYS, N_CONTACT, dynamics_functions
 from deliversim.dynamics.passive import passive_torques
 from deliversim.model.anthropometry import REFERENCE_STATURE
-from deliversim.model.skeleton import ACTUATED_DOFS, N_DOF, Skeleton
+from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, N_DOF, Skeleton
 from deliversim.motion.bspline import basis
 from deliversim.tasks.assembly import AssembledNLP, SampledBlock, assemble, sample_functions
 from deliversim.tasks.coordinates import MAX_LEG_EXTENSION, CoordinateMap, derivative_map, free_map
 from deliversim.tasks.progress import IterationPrinter
 from deliversim.tasks.settings import Numerics
 from deliversim.tasks.threads import solver_running
+
+# rad/s^2, the scale of Numerics.pelvis_acceleration: the pelvis tilts ~4 deg over a stride
+# (Winter 1991), ~5 rad/s^2 at its harmonics; the cost is 1 per second spent at 10 rad/s^2.
+PELVIS_ACCELERATION_SCALE = 10.0
 
 
 @dataclass
@@ -412,6 +416,9 @@ class PhaseProblem:
         self.force_rate = self.rate_integral(self.F_scaled)
         self.torque_rate = self.rate_integral(self.tau_active[:, act] / rng_S)
         self.add_objective(self.num.force_rate * self.force_rate + self.num.torque_rate * self.torque_rate)
+        if self.num.pelvis_acceleration:
+            pelvis = self.qdd[:, DOF_NAMES.index("global_rot")] / PELVIS_ACCELERATION_SCALE
+            self.add_objective(self.num.pelvis_acceleration * self.trapezoid(pelvis**2))
 
     def _balance_between_samples(self, rng: np.ndarray) -> None:
         """The root residual and the torque limits at the balance points between the
