@@ -12,11 +12,31 @@ import pytest
 import deliversim
 from deliversim.dynamics import dynamics_functions
 
-# The suite runs the per-sample Functions in CasADi's virtual machine: compiling them
-# (deliversim.tasks.compiled) gives the same solutions bit for bit, and on a fresh machine
-# the background builds for every body the tests use would compete with the tests for the
-# cores. tests/test_compiled.py compiles for real, with its own cache folders.
-os.environ.setdefault("DELIVERSIM_COMPILE", "0")
+# The thesis body's per-sample Functions are compiled once, before the first test (in the
+# user's cache: ~90 s on a slow 2-core machine the first time, nothing after), and loaded
+# from there ("cached"); every other body the tests use runs in CasADi's virtual machine,
+# so that no background build competes with the tests for the cores. Compiled and not,
+# the solutions are the same bit for bit (tests/test_compiled.py, which compiles for
+# real with its own cache folders). The thesis body's solves then take 1.4-2x less time.
+os.environ.setdefault("DELIVERSIM_COMPILE", "cached")
+
+
+def pytest_sessionstart(session):
+    from deliversim.tasks import compiled
+
+    if compiled.mode() != "cached":
+        return
+    from deliversim.tasks.carry import carry_numerics, carry_problem
+    from deliversim.tasks.lift import lift_problem
+    from deliversim.tasks.settings import Numerics
+
+    os.environ[compiled.ENV_SWITCH] = "wait"
+    try:
+        skel = deliversim.load_skeleton()
+        lift_problem(skel, Numerics(), False)  # the planted-leg map's Functions
+        carry_problem(skel, carry_numerics())  # the walking (foot-space) map's
+    finally:
+        os.environ[compiled.ENV_SWITCH] = "cached"
 
 REPO = Path(__file__).resolve().parents[1]
 MJCF_SCENE = REPO / "mjcf" / "deliversim_skeleton" / "scene.xml"

@@ -12,11 +12,12 @@ same arithmetic, so the solutions are the same bit for bit (docs/findings/perfor
 A library not yet in the cache is built in the background by a detached compiler process
 (gcc needs ~20 s for the largest), while this run uses the virtual machine; the next run
 loads it. ``DELIVERSIM_COMPILE=wait`` compiles first and uses the result at once (the
-benchmarks), ``0`` never compiles. The file name is a hash of the Function itself (its
-name carries the hash of its graph: the body and the map), of this code and of the CasADi
-version, so a stale library is never loaded. A lock file per library keeps two processes
-from building it at once; the compiler writes a temporary file that is renamed into
-place. Without a compiler the virtual machine runs everything, and that is said once.
+benchmarks), ``cached`` loads what the cache has and builds nothing (the test suite),
+``0`` never compiles. The file name is a hash of the Function itself (its name carries the
+hash of its graph: the body and the map), of this code and of the CasADi version, so a
+stale library is never loaded. A lock file per library keeps two processes from building
+it at once; the compiler writes a temporary file that is renamed into place. Without a
+compiler the virtual machine runs everything, and that is said once.
 """
 
 from __future__ import annotations
@@ -37,16 +38,18 @@ import casadi as ca
 import deliversim
 from deliversim.cache import cache_dir
 
-ENV_SWITCH = "DELIVERSIM_COMPILE"  # "1" (default): in the background; "wait": now; "0": never
+# "1" (default): in the background; "wait": now; "cached": load what the cache has, build
+# nothing (the test suite, after building the thesis body's); "0": never
+ENV_SWITCH = "DELIVERSIM_COMPILE"
 CFLAGS = ("-O1", "-shared", "-fPIC")
 STALE_LOCK_S = 900.0  # a lock older than this is from a build that died
 _SOURCES = (Path(__file__).with_name("assembly.py"), Path(__file__))
 
 
 def mode() -> str:
-    """'background', 'wait' or 'off' (from DELIVERSIM_COMPILE)."""
+    """'background', 'wait', 'cached' or 'off' (from DELIVERSIM_COMPILE)."""
     v = os.environ.get(ENV_SWITCH, "1").strip().lower()
-    return {"0": "off", "wait": "wait"}.get(v, "background")
+    return {"0": "off", "wait": "wait", "cached": "cached"}.get(v, "background")
 
 
 @functools.cache
@@ -143,6 +146,8 @@ def compiled(functions: tuple[ca.Function, ...]) -> tuple[ca.Function, ...]:
     if how == "off":
         return functions
     missing = [f for f in functions if not library_path(f).exists()]
+    if missing and how == "cached":
+        return functions
     if missing:
         try:
             build(missing, wait=how == "wait")
