@@ -117,6 +117,18 @@ def test_uncompiled_and_compilerless_runs_give_the_same_bits(first_run, tmp_path
     assert err.count("are not compiled") == 1  # said once, not per Function
 
 
+def test_cached_mode_loads_what_the_cache_has_and_builds_nothing(first_run, tmp_path):
+    """DELIVERSIM_COMPILE=cached (the test suite's): the libraries there are loaded, none
+    missing is built, and nothing is said."""
+    cache, runs = first_run
+    before = _libraries(cache)
+    loaded, kind, err = _run(cache, DELIVERSIM_COMPILE="cached")
+    assert (loaded, kind) == (runs[0][0], "External") and _libraries(cache) == before
+    vm, kind, err2 = _run(tmp_path / "empty", DELIVERSIM_COMPILE="cached")
+    assert (vm, kind) == (runs[0][0], "SXFunction") and "compiling" not in err + err2
+    assert not list((tmp_path / "empty").rglob("*.so")) and not list((tmp_path / "empty").rglob(".*building"))
+
+
 def test_another_body_gets_its_own_libraries_at_once_when_told_to_wait(first_run):
     cache, runs = first_run
     before = _libraries(cache)
