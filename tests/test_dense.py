@@ -165,3 +165,17 @@ def test_contact_forces_are_continuous_at_touch_down_and_lift_off(skeleton):
     m = evaluate_phase(out, np.arange(0.0, r.duration, 1e-3))
     fz = m.f_contact[:, 1::2].reshape(len(m.time), 2, 3).sum(axis=2)
     assert np.abs(np.diff(fz, axis=0)).max() < 0.05 * _weight(skeleton)
+
+
+@pytest.mark.parametrize(("weight", "speed"), [(80.0, 1.0), (80.0, 1.4), (160.0, 1.2)])
+def test_the_other_cases_deliveries_are_balanced_and_their_pelvis_steady(skeleton, weight, speed):
+    """Items 2 and 4's other cases (stored chains): every phase within 1 % of the body
+    weight at 1 kHz, force and moment (at most 0.83 %), and the walking phases' pelvis
+    below PELVIS_HUMAN_ACCELERATION."""
+    w = _weight(skeleton)
+    out = solve_delivery(skeleton, DeliverySettings(weight=weight, speed=speed))
+    for o, _, _, name in out.parts:
+        m = _at_1khz(o, name)
+        assert max_root_residual(m) <= RESIDUAL_BW * w and np.abs(m.tau[:, 2]).max() <= RESIDUAL_BW * w, name
+        if name in ("transition_1", "carry", "transition_2"):
+            assert np.abs(m.qdd[:, 2]).max() < PELVIS_HUMAN_ACCELERATION, name
