@@ -22,6 +22,8 @@ os.environ.setdefault("DELIVERSIM_COMPILE", "cached")
 
 
 def pytest_sessionstart(session):
+    """Compile the thesis body's per-sample Functions (both leg maps) into the cache, then
+    go back to loading only."""
     from deliversim.tasks import compiled
 
     if compiled.mode() != "cached":
@@ -37,6 +39,7 @@ def pytest_sessionstart(session):
         carry_problem(skel, carry_numerics())  # the walking (foot-space) map's
     finally:
         os.environ[compiled.ENV_SWITCH] = "cached"
+
 
 REPO = Path(__file__).resolve().parents[1]
 MJCF_SCENE = REPO / "mjcf" / "deliversim_skeleton" / "scene.xml"

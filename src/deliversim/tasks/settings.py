@@ -74,9 +74,9 @@ class Numerics:
     # (docs/findings/carrying.md: the step stays crouched with them).
     passive_moments: bool = False
     # Weight of int (pelvis pitch acceleration / PELVIS_ACCELERATION_SCALE)^2 dt: people
-    # hold the pelvis within a few degrees of tilt while walking; without it the walking
-    # optimum rocks it +-4 deg at 8 Hz (290 rad/s^2), the spine counter-rotating, at 1 % of
-    # the objective (docs/findings/smooth_walking.md). 0 in lifts, as in the thesis.
+    # hold the pelvis within a few degrees of tilt while walking, and without the term the
+    # walking optimum rocks it from knot to knot (docs/findings/smooth_walking.md). 0: the
+    # thesis's objective (the lifts' default).
     pelvis_acceleration: float = 0.0
 
 
