@@ -1,6 +1,6 @@
 """The predicted carrying step against published normal walking, on the dense output.
 
-    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel]
+    .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel] [--join heel_strike|mid_stance]
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
 (warm-started from the seeds) and evaluates it at 1 kHz from the solution
@@ -22,7 +22,8 @@ import argparse
 import numpy as np
 
 from deliversim import load_skeleton
-from deliversim.tasks.carry import C_DISCOMFORT_CARRY, LANDINGS, TOE_OFF, CarrySettings, solve_carry
+from deliversim.tasks.carry import C_DISCOMFORT_CARRY, JOINS, LANDINGS, TOE_OFF, CarrySettings, solve_carry
+from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF
 from deliversim.tasks.dense import evaluate_phase, uniform_times
 
 CASES = [(80.0, 1.0), (80.0, 1.2), (80.0, 1.4), (160.0, 1.2)]
@@ -59,25 +60,35 @@ def _extrema(x: np.ndarray, tol: float) -> list[int]:
 
 
 def gait_table(skel, outcome) -> dict[str, float]:
-    """Figures of one solved carrying step (right leg in stance over the gait cycle: its
-    stance is this step and the mirrored next one until the right toe-off)."""
+    """Figures of one solved carrying step, over one stance of the leg that lands: for a
+    step joined at heel strike the right leg's (this step and the mirrored next one until
+    toe-off), for one joined at mid-stance the left leg's (from its landing at s = 0.5 to
+    the mirrored next step's lift-off)."""
     r = outcome.result
     m = evaluate_phase(outcome, uniform_times(r.duration, 1000.0))
     s = m.time / r.duration
     deg = np.degrees(m.q)
     weight = (skel.total_mass + outcome.params["box_mass"]) * skel.gravity
-    # The right foot's stance: this step (s in [0, 1]) and the next (mirrored: the left
-    # foot's figures of this step) until toe-off at s = TOE_OFF.
     fz_r = m.f_contact[:, 1:6:2].sum(axis=1) / weight
     fz_l = m.f_contact[:, 7:12:2].sum(axis=1) / weight
-    stance = np.concatenate([fz_r, fz_l[s <= TOE_OFF]])
+    if outcome.extra.get("join") == "mid_stance":
+        # The left leg lands at HALF; in the next step (mirrored) it is the right one until lift-off.
+        land, rest = s >= HALF, (s > 0) & (s <= STANCE_LIFT_OFF)
+        stance = np.concatenate([fz_l[land], fz_r[rest]])
+        stance_knee = np.concatenate([deg[land, 11], deg[rest, 7]])
+        swing_knee = np.concatenate([deg[s < HALF, 11], deg[s > STANCE_LIFT_OFF, 7]])
+    else:
+        # The right foot's stance: this step (s in [0, 1]) and the next (mirrored: the left
+        # foot's figures of this step) until toe-off at s = TOE_OFF.
+        stance = np.concatenate([fz_r, fz_l[s <= TOE_OFF]])
+        stance_knee = np.concatenate([deg[:, 7], deg[s <= TOE_OFF, 11]])
+        swing_knee = deg[s > TOE_OFF, 11]
     n1 = len(stance) // 2  # the peaks: one in each half of stance, the trough between them
     i1 = int(np.argmax(stance[:n1]))
     i2 = n1 + int(np.argmax(stance[n1:]))
-    first_half = s <= 0.5 * (1 + TOE_OFF)
     return {
-        "stance knee": float(deg[first_half, 7].max()),
-        "swing knee": float(deg[s > TOE_OFF, 11].max()),
+        "stance knee": float(stance_knee[:n1].max()),
+        "swing knee": float(swing_knee.max()),
         "hip range": float(np.ptp(np.concatenate([deg[:, 6], deg[:, 10]]))),
         "ankle range": float(np.ptp(np.concatenate([deg[:, 8], deg[:, 12]]))),
         "pelvis": float(np.ptp(deg[:, 2])),
@@ -99,13 +110,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--discomfort", type=float, default=C_DISCOMFORT_CARRY, help="c_j of the carrying step")
     ap.add_argument("--landing", choices=LANDINGS, default="flat", help="touch-down: flat (thesis) or on the heel")
+    ap.add_argument("--join", choices=JOINS, default="heel_strike", help="steps joined at heel strike or mid-stance")
     args = ap.parse_args()
     skel = load_skeleton()
     width = 12
     print(f"{'case':<24}" + "".join(f"{k:>{width}}" for k in NORMAL))
     print(f"{'normal walking':<24}" + "".join(f"{v:>{width}}" for v in NORMAL.values()))
     for weight, speed in CASES:
-        settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing)
+        settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing,
+                                 join=args.join)
         o = solve_carry(skel, settings)
         t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"

@@ -62,6 +62,9 @@ CADENCE_RANGE = (60.0, 170.0)
 TOE_OFF, HEEL_OFF = 0.2, 0.7  # fractions of the step
 HEEL_ROCKER_END = 0.2  # fraction of the step: a heel landing rolls down to the flat foot by then
 LANDINGS = ("flat", "heel")  # the thesis's flat touch-down; on the heel, toes up (docs/findings/carrying.md)
+# Where one step ends and the next begins: at heel strike (the thesis's) or at mid-stance,
+# where no foot lands and the join is C2 (tasks.carry_midstance; heel landing only for now)
+JOINS = ("heel_strike", "mid_stance")
 # Constraint samples of a step (and of the stop): 4 per knot interval, the root residual
 # between them within ~3 % of the weight; 2 gave up to 11 % (docs/findings/smooth_walking.md)
 CARRY_SAMPLES = 41
@@ -126,13 +129,15 @@ class CarrySettings:
     """One carrying step: speed (m/s), step length (m; None = default_step_length for legs
     of leg_length, the body's hip height), box weight (N), discomfort = c_j, the weight of
     the legs' joint discomfort (0: effort only), landing: 'flat' (the thesis's flat
-    touch-down) or 'heel' (on the heel, toes up, rolling down to flat: carry_problem)."""
+    touch-down) or 'heel' (on the heel, toes up, rolling down to flat: carry_problem), join:
+    'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins)."""
 
     speed: float = 1.2
     weight: float = 80.0
     step_length: float | None = None
     discomfort: float = C_DISCOMFORT_CARRY
     landing: str = "flat"
+    join: str = "heel_strike"
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
@@ -151,6 +156,10 @@ class CarrySettings:
         _check_range("discomfort weight", self.discomfort, 0.0, 10.0, "")
         if self.landing not in LANDINGS:
             raise UsageError(f"landing = {self.landing!r} is not one of {', '.join(LANDINGS)}")
+        if self.join not in JOINS:
+            raise UsageError(f"join = {self.join!r} is not one of {', '.join(JOINS)}")
+        if self.join == "mid_stance" and self.landing != "heel":
+            raise UsageError("join = 'mid_stance' needs landing = 'heel' (the flat landing inside a step is not built)")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(
@@ -349,6 +358,10 @@ def solve_carry(
     x0: a first guess (size,); None: warm start from the stored seeds (a blend or the
     nearest; none named in exclude_seeds), falling back to the automatic kinematic guess."""
     settings.validate()
+    if settings.join == "mid_stance":  # from the heel-strike step (x0 is that step's)
+        from deliversim.tasks.carry_midstance import solve_mid_stance
+
+        return solve_mid_stance(skel, settings, exclude_seeds, x0)
     box_mass = settings.weight / skel.gravity
     if settings.landing == "heel" and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same

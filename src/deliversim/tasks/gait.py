@@ -168,6 +168,12 @@ def end_values(pb: PhaseProblem):
     return C[0, :].T, C[-1, :].T, k * (C[1, :] - C[0, :]).T, k * (C[-1, :] - C[-2, :]).T
 
 
+def end_second_derivatives(pb: PhaseProblem):
+    """u''(0), u''(1) (s-derivatives) of every spline column, each (n_u, 1) SX: on the
+    clamped knots u''(0) = 6 n_int^2 (c0 - 1.5 c1 + 0.5 c2), not a plain second difference."""
+    return ca.mtimes(ca.DM(pb.N2[[0]]), pb.C).T, ca.mtimes(ca.DM(pb.N2[[-1]]), pb.C).T
+
+
 MIRROR_U = (0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 6, 7, 8, 9)  # u index -> its mirror
 
 
