@@ -43,8 +43,8 @@ from deliversim.tasks.gait import (
     contact_mask,
     end_entries,
     end_values,
-    mirror_forces,
     mirror_u,
+    repeat_forces_mirrored,
 )
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.posture import reach_posture
@@ -261,19 +261,14 @@ def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool) -> Co
     dd0 = pb.C[0, 3:6] - 2 * pb.C[1, 3:6] + pb.C[2, 3:6]
     dd1 = pb.C[-1, 3:6] - 2 * pb.C[-2, 3:6] + pb.C[-3, 3:6]
     pb.equal("symmetry_qdd_upper", dd1 - dd0)
-    # Forces repeat mirrored; rows where both forces are held at 0 by the schedule are dropped.
-    sl = pb.layout.slices()["F"]
-    S = pb.num.n_samples
-    f_fixed = (pb.lbx[sl] == pb.ubx[sl]).reshape((S, 12), order="F")
-    swap = list(range(6, 12)) + list(range(6))
-    keep = [k for k in range(12) if not (f_fixed[-1, k] and f_fixed[0, swap[k]])]
-    pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[keep])
+    repeat_forces_mirrored(pb)
     hold_box(pb)
     limit_pelvis_tilt(pb)
     rot = pb.coords.names.index("global_rot")
     pb.constrain("pelvis_rock", pb.C[1:, rot] - pb.C[0, rot], -PELVIS_ROCK, PELVIS_ROCK)
     trunk = pb.C[:, rot] + pb.C[:, rot + 1]  # global_rot + spine
     pb.constrain("trunk_rock", trunk[1:] - trunk[0], -TRUNK_ROCK, TRUNK_ROCK)
+    S = pb.num.n_samples
     flat = [i for i in range(S) if i / (S - 1) <= HEEL_OFF]  # the right foot down (flat or on its heel)
     pb.constrain("stance_knee_cap", pb.q[flat, 7] - pb.param("stance_knee_cap"), -np.inf, 0.0)
     pb.add_objective(c_j * discomfort(pb, np.zeros(14), LEG_DOFS))

@@ -47,6 +47,7 @@ from deliversim.tasks.gait import (
     end_values,
     mirror_forces,
     mirror_u,
+    repeat_forces_mirrored,
 )
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.problem import CompiledPhase
@@ -89,12 +90,7 @@ def mid_stance_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     boundary_equal(pb, "symmetry_qd", du1 - mirror_u(du0), rows(2))
     keep = list(REPEATED_ACCELERATIONS)
     boundary_equal(pb, "symmetry_qdd", (dd1 - mirror_u(dd0))[keep], rows(3, keep))
-    sl = pb.layout.slices()["F"]
-    S = pb.num.n_samples
-    f_fixed = (pb.lbx[sl] == pb.ubx[sl]).reshape((S, 12), order="F")
-    swap = list(range(6, 12)) + list(range(6))
-    kept = [k for k in range(12) if not (f_fixed[-1, k] and f_fixed[0, swap[k]])]
-    pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[kept])
+    repeat_forces_mirrored(pb)
     hold_box(pb)
     limit_pelvis_tilt(pb)
     # The pelvis and the trunk within PELVIS_ROCK and TRUNK_ROCK of their mean over the step
@@ -104,8 +100,8 @@ def mid_stance_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
     pb.constrain("pelvis_rock", pelvis - ca.sum1(pelvis) / n, -PELVIS_ROCK, PELVIS_ROCK)
     trunk = pb.C[:, rot] + pb.C[:, rot + 1]
     pb.constrain("trunk_rock", trunk - ca.sum1(trunk) / n, -TRUNK_ROCK, TRUNK_ROCK)
-    down_r = [i for i in range(S) if pb.s[i] <= STANCE_HEEL_OFF]
-    down_l = [i for i in range(S) if pb.s[i] >= HALF]
+    down_r = [i for i, s in enumerate(pb.s) if s <= STANCE_HEEL_OFF]
+    down_l = [i for i, s in enumerate(pb.s) if s >= HALF]
     knees = ca.vertcat(pb.q[down_r, 7], pb.q[down_l, 11])
     pb.constrain("stance_knee_cap", knees - pb.param("stance_knee_cap"), -np.inf, 0.0)
     pb.add_objective(pb.param("discomfort_weight") * discomfort(pb, np.zeros(14), LEG_DOFS))

@@ -174,6 +174,17 @@ def end_second_derivatives(pb: PhaseProblem):
     return ca.mtimes(ca.DM(pb.N2[[0]]), pb.C).T, ca.mtimes(ca.DM(pb.N2[[-1]]), pb.C).T
 
 
+def repeat_forces_mirrored(pb: PhaseProblem) -> None:
+    """The contact forces at s = 1 are those at s = 0 with the legs swapped (a step repeated
+    mirrored); rows where both forces are held at 0 by the schedules are dropped."""
+    sl = pb.layout.slices()["F"]
+    S = pb.num.n_samples
+    f_fixed = (pb.lbx[sl] == pb.ubx[sl]).reshape((S, 12), order="F")
+    swap = list(range(6, 12)) + list(range(6))
+    keep = [k for k in range(12) if not (f_fixed[-1, k] and f_fixed[0, swap[k]])]
+    pb.equal("symmetry_grf", (pb.F_scaled[-1, :] - mirror_forces(pb.F_scaled[0, :]))[keep])
+
+
 MIRROR_U = (0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 6, 7, 8, 9)  # u index -> its mirror
 
 
