@@ -22,8 +22,8 @@ import argparse
 import numpy as np
 
 from deliversim import load_skeleton
-from deliversim.tasks.carry import C_DISCOMFORT_CARRY, JOINS, LANDINGS, TOE_OFF, CarrySettings, solve_carry
-from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF
+from deliversim.tasks.carry import C_DISCOMFORT_CARRY, JOINS, LANDINGS, TOE_OFF, CarrySettings
+from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF, solve_step
 from deliversim.tasks.dense import evaluate_phase, uniform_times
 
 CASES = [(80.0, 1.0), (80.0, 1.2), (80.0, 1.4), (160.0, 1.2)]
@@ -119,7 +119,7 @@ def main() -> None:
     for weight, speed in CASES:
         settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing,
                                  join=args.join)
-        o = solve_carry(skel, settings)
+        o = solve_step(skel, settings)
         t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"
         cells = "".join(f"{t[k]:{width}.{_digits(k)}f}" for k in NORMAL)

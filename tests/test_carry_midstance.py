@@ -10,7 +10,7 @@ from deliversim.cli_errors import UsageError
 from deliversim.dynamics.functions import CONTACT_KEYS
 from deliversim.motion.shift import MIRROR
 from deliversim.tasks.carry import CarrySettings, solve_carry
-from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF
+from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF, solve_step
 from deliversim.tasks.dense import evaluate_phase
 
 SETTINGS = CarrySettings(landing="heel", join="mid_stance")
@@ -20,7 +20,7 @@ SETTINGS = CarrySettings(landing="heel", join="mid_stance")
 def step(skeleton):
     """From the heel-strike step's solution (its own test module solves it from the seeds)."""
     heel = solve_carry(skeleton, CarrySettings(landing="heel"))
-    return solve_carry(skeleton, SETTINGS, x0=heel.extra["x"])
+    return solve_step(skeleton, SETTINGS, x0=heel.extra["x"])
 
 
 def _weight(skel, o) -> float:
@@ -86,7 +86,9 @@ def test_the_stance_force_is_double_humped_and_within_people_s_peaks(skeleton, s
     assert stance[i1:i2].min() < 0.9 and stance[i1] > 1.0 and stance[i2] > 1.0
 
 
-def test_mid_stance_needs_the_heel_landing():
+def test_mid_stance_needs_the_heel_landing(skeleton):
+    with pytest.raises(UsageError, match="carry_midstance.solve_step"):
+        solve_carry(skeleton, SETTINGS)
     with pytest.raises(UsageError, match="needs landing = 'heel'"):
         CarrySettings(join="mid_stance").validate()
     with pytest.raises(UsageError, match="join = 'sideways'"):

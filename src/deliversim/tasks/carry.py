@@ -353,10 +353,8 @@ def solve_carry(
     x0: a first guess (size,); None: warm start from the stored seeds (a blend or the
     nearest; none named in exclude_seeds), falling back to the automatic kinematic guess."""
     settings.validate()
-    if settings.join == "mid_stance":  # from the heel-strike step (x0 is that step's)
-        from deliversim.tasks.carry_midstance import solve_mid_stance
-
-        return solve_mid_stance(skel, settings, exclude_seeds, x0)
+    if settings.join == "mid_stance":
+        raise UsageError("join = 'mid_stance' is solved by deliversim.tasks.carry_midstance.solve_step")
     box_mass = settings.weight / skel.gravity
     if settings.landing == "heel" and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same

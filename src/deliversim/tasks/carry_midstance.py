@@ -33,6 +33,7 @@ from deliversim.tasks.carry import (
     CarrySettings,
     hold_box,
     limit_pelvis_tilt,
+    solve_carry,
     to_walking_motion,
     walking_phase,
 )
@@ -140,8 +141,6 @@ def solve_mid_stance(
     """Solve the mid-stance step from the heel-strike step with the same inputs (from x0, a
     guess of that step, or from the seeds) shifted half a step; raises SolveFailedError
     when IPOPT fails."""
-    from deliversim.tasks.carry import solve_carry
-
     heel_strike = solve_carry(skel, replace(settings, join="heel_strike"), x0, exclude_seeds)
     pb = mid_stance_problem(skel, settings.numerics)
     params = heel_strike.params | {"stance_knee_cap": NO_CAP}
@@ -158,3 +157,13 @@ def solve_mid_stance(
         "join": "mid_stance",
     }
     return out
+
+
+def solve_step(
+    skel: Skeleton, settings: CarrySettings, x0: np.ndarray | None = None, exclude_seeds: tuple[str, ...] = ()
+) -> PhaseOutcome:
+    """One carrying step with either join: solve_mid_stance for 'mid_stance', else
+    tasks.carry.solve_carry (x0: a guess of the heel-strike step in both cases)."""
+    if settings.join == "mid_stance":
+        return solve_mid_stance(skel, settings, exclude_seeds, x0)
+    return solve_carry(skel, settings, x0, exclude_seeds)
