@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from deliversim.jobs import summary, write_run
+from deliversim.model.skeleton import DOF_NAMES
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
 from deliversim.tasks.transition import FIRST_STEP_BOUNDS, START_LEFT, START_RIGHT
 
@@ -30,6 +31,15 @@ def test_phases_join_in_position_and_velocity(delivery):
     assert len(delivery.boundaries) == 5  # six pieces: the five phases, the carry as two steps
     for b in delivery.boundaries:
         assert b["q"] <= 1e-6 and b["qd"] <= 1e-6, b
+    # What else jumps there is reported (issue 15, item 3): the step join repeats the forces
+    # mirrored, the other joins do not match them yet (docs/findings/smooth_walking.md).
+    step_join = delivery.boundaries[2]
+    assert (step_join["from"], step_join["to"]) == ("carry", "carry")
+    assert step_join["force_bw"] <= 1e-6
+    lift_end = delivery.phases["lift"].motion
+    start = delivery.phases["transition_1"].motion
+    assert delivery.boundaries[0]["tau"] == pytest.approx(np.abs(lift_end.tau[-1, 3:] - start.tau[0, 3:]).max())
+    assert all(b["qdd_dof"] in DOF_NAMES and b["tau_dof"] in DOF_NAMES[3:] for b in delivery.boundaries)
 
 
 def test_stitched_motion_is_balanced_and_in_order(delivery, skeleton):

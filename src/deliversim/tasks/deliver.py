@@ -21,7 +21,7 @@ import numpy as np
 
 from deliversim.cli_errors import UsageError
 from deliversim.model.mjcf import BOX_SIZE
-from deliversim.model.skeleton import Skeleton
+from deliversim.model.skeleton import DOF_NAMES, Skeleton
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks import progress, threads, workers
@@ -339,16 +339,27 @@ def _shifted_u(u: np.ndarray, dy: float) -> np.ndarray:
 
 
 def boundary_mismatch(parts: list[Motion]) -> list[dict]:
-    """At each boundary between consecutive parts: the largest |q| and |qd| difference
-    between the last sample of one and the first of the next (m or rad; per s)."""
+    """At each boundary between consecutive parts, between the last sample of one and the
+    first of the next: the largest |q|, |qd| and |qdd| difference (m or rad; per s; per s^2)
+    and which DOF has the qdd one, the largest contact-force difference in body-plus-box
+    weights, and the largest actuated-torque difference (N m) and its DOF (issue 15,
+    item 3: C2 joins need qdd within 1e-6 and forces within 0.01 weights)."""
     out = []
     for a, b in zip(parts[:-1], parts[1:], strict=True):
+        dqdd = np.abs(a.qdd[-1] - b.qdd[0])
+        dtau = np.abs(a.tau[-1, 3:] - b.tau[0, 3:])
+        weight = (a.skeleton.total_mass + a.box_mass[-1]) * a.skeleton.gravity  # N
         out.append(
             {
                 "from": str(a.phase[-1]),
                 "to": str(b.phase[0]),
                 "q": float(np.max(np.abs(a.q[-1] - b.q[0]))),
                 "qd": float(np.max(np.abs(a.qd[-1] - b.qd[0]))),
+                "qdd": float(dqdd.max()),
+                "qdd_dof": DOF_NAMES[int(np.argmax(dqdd))],
+                "force_bw": float(np.max(np.abs(a.f_contact[-1] - b.f_contact[0])) / weight),
+                "tau": float(dtau.max()),
+                "tau_dof": DOF_NAMES[3 + int(np.argmax(dtau))],
             }
         )
     return out
