@@ -44,6 +44,21 @@ def test_partition_of_unity_and_nonnegative_weights(n_ctrl):
         assert support[-1] - support[0] <= (DEGREE + 1) * span + 1e-9
 
 
+@pytest.mark.parametrize("n_ctrl", [4, 8, 13, 23])
+def test_basis_equals_scipys_bspline_between_and_at_the_knots(n_ctrl):
+    """The Cox-de Boor recursion (numpy) against scipy's BSpline, the reference it replaced:
+    values and both derivatives to round-off, on the right of every interior knot."""
+    from scipy.interpolate import BSpline
+
+    t = knots(n_ctrl)
+    s = np.concatenate([np.linspace(0.0, 1.0, 401), t])
+    for nu, mine in enumerate(basis(n_ctrl, s)):
+        ref = np.nan_to_num(np.column_stack([
+            BSpline(t, np.eye(n_ctrl)[j], DEGREE, extrapolate=False)(np.clip(s, 0, 1), nu=nu) for j in range(n_ctrl)
+        ]))
+        np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-14 * np.abs(ref).max())
+
+
 def test_knot_vector_and_too_few_control_points():
     t = knots(8)
     assert len(t) == 8 + DEGREE + 1

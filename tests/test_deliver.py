@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from deliversim import cli
 from deliversim.jobs import summary, write_run
 from deliversim.model.skeleton import DOF_NAMES
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
@@ -96,7 +97,7 @@ def test_the_box_rides_below_the_chin_and_clear_of_the_thighs(delivery):
             assert box[phase]["ahead_of_pelvis_m"] > 0.15  # in front of the body
 
 
-def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_path):
+def test_run_folder_has_phase_column_and_draws_each_figure_once(delivery, skeleton, tmp_path, capsys):
     m = delivery.motion
     info = summary(skeleton, "deliver", DeliverySettings().as_dict(), m, delivery.summary())
     out = write_run(tmp_path / "run", m, info)
@@ -110,9 +111,12 @@ def test_run_folder_has_phase_column_and_both_time_axes(delivery, skeleton, tmp_
     assert recorded["carry"]["box_position"]["top_below_chin_m"] >= -1e-6  # where the box sits, per phase
     for name in ("motion.png", "joint_angles.png", "joint_torques.png", "grf.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
-        if name != "motion.png":  # the stick figure has no time axis: drawn once
-            assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
-    assert not (out / "figures" / "phase_axis" / "motion.png").exists()
+    assert not (out / "figures" / "phase_axis").exists()  # drawn on request only (issue 17, item 2)
+    assert cli.main(["figures", str(out)]) == 0  # each phase an equal share of the axis
+    for name in ("joint_angles.png", "joint_torques.png", "grf.png"):
+        assert (out / "figures" / "phase_axis" / name).stat().st_size > 10_000
+    assert not (out / "figures" / "phase_axis" / "motion.png").exists()  # no time axis: drawn once
+    assert str(out / "figures" / "phase_axis" / "grf.png") in capsys.readouterr().out
     assert (out / "figures" / "gait_cycle.png").stat().st_size > 10_000  # against normal walking
 
 
@@ -212,6 +216,8 @@ def test_delivery_without_seeds_converges(skeleton, monkeypatch):
     out = solve_delivery(skeleton, DeliverySettings())
     _check_delivery(out)
     assert all(o.result.start.startswith("guess") for o in out.phases.values())
+    for name in ("transition_1", "transition_2"):  # first balanced by continuation (tasks.refine)
+        assert "root residual relaxed" in out.phases[name].result.start
 
 
 def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monkeypatch):

@@ -119,8 +119,9 @@ def _listing(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
 
 
+@pytest.mark.parametrize("command", ["validate", "figures"])
 @pytest.mark.parametrize("case", ["missing", "no_csv", "garbage", "bad_number", "nan", "one_row"])
-def test_cli_validate_bad_input(skel, tmp_path, case):
+def test_cli_validate_bad_input(skel, tmp_path, case, command):
     run = tmp_path / "run"
     if case == "missing":
         target = tmp_path / "nowhere"
@@ -143,7 +144,7 @@ def test_cli_validate_bad_input(skel, tmp_path, case):
         elif case == "one_row":
             (run / "trajectory.csv").write_text("\n".join(lines[:2]) + "\n")
     before = _listing(tmp_path)
-    res = _run("validate", target)
+    res = _run(command, target)
     assert res.returncode == 2
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("deliversim: error: "), res.stderr

@@ -48,6 +48,21 @@ def _cmd_validate(args) -> int:
     return 0 if report["passed"] else 1
 
 
+def _cmd_figures(args) -> int:
+    from deliversim.validate import ValidationInputError
+    from deliversim.validate.report import read_run_dir
+    from deliversim.viz import write_figures
+
+    try:
+        motion = read_run_dir(args.run_dir)
+    except ValidationInputError as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.run_dir) / "figures" / ("phase_axis" if args.time_axis == "phase" else "")
+    paths = write_figures(motion, out, time_axis=args.time_axis)
+    print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
 def _cmd_cache(args) -> int:
     from deliversim.cache import cache_dir, clear_cache
 
@@ -123,6 +138,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument("run_dir", metavar="RUN_DIR", help="output folder of a run (holds trajectory.csv)")
     v.set_defaults(func=_cmd_validate)
+    f = sub.add_parser(
+        "figures",
+        help="draw a run folder's angle, torque and GRF figures again; --time-axis phase: each phase "
+        "an equal share of the axis, into figures/phase_axis/",
+    )
+    f.add_argument("run_dir", metavar="RUN_DIR", help="output folder of a run (holds trajectory.csv)")
+    f.add_argument("--time-axis", choices=("real", "phase"), default="phase",
+                   help="phase (default): each phase 20 %% of a five-phase axis; real: seconds")
+    f.set_defaults(func=_cmd_figures)
     k = sub.add_parser(
         "cache", help="show or clear the per-user cache of compiled derivatives and replay loop (rebuilt when needed)"
     )

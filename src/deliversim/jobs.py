@@ -76,8 +76,8 @@ def write_run(
     returns the folder. niosh: a deliversim.ergonomics.NioshTask (None: an occasional lift);
     body: the deliversim.model.body.BodySpec of motion.skeleton (shipped in body/)."""
     from deliversim.ergonomics import ergonomic_summary, write_ergonomics, write_ergonomics_figure
-    from deliversim.viz import write_figures
     from deliversim.viz.background import FigureJobs
+    from deliversim.viz.figures import figure_names, write_figure
     from deliversim.viz.gait_cycle import write_gait_cycle
 
     out = Path(out)
@@ -85,11 +85,10 @@ def write_run(
     with atomic_dir(out) as tmp:
         # The figures are drawn in child processes beside the rest (deliversim.viz.background).
         figures = FigureJobs()
-        figures.submit(write_figures, motion, tmp / "figures", time_axis="real")
+        for name in figure_names("real"):  # one process each: they take about the same time
+            figures.submit(write_figure, motion, tmp / "figures", name)
         step = summary_dict.get("phases", {}).get("carry", {}).get("duration_s")  # one carrying step
         figures.submit(write_gait_cycle, motion, step, tmp / "figures")
-        if len(motion.phases) > 1:
-            figures.submit(write_figures, motion, tmp / "figures" / "phase_axis", time_axis="phase")
         ergo = ergonomic_summary(motion, niosh)
         figures.submit(write_ergonomics_figure, tmp, motion, ergo)
         write_trajectory_csv(motion, tmp / "trajectory.csv")

@@ -11,7 +11,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 DEGREE = 3
 
@@ -24,20 +23,45 @@ def knots(n_ctrl: int) -> np.ndarray:
     return np.concatenate([[0.0] * DEGREE, inner, [1.0] * DEGREE])
 
 
+def _safe_div(a: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """a / d with 0 where d is 0 (the repeated knots of a clamped vector: 0/0 := 0)."""
+    return np.divide(a, d, out=np.zeros_like(a), where=d > 0)
+
+
+def _raise_degree(t: np.ndarray, s: np.ndarray, M: np.ndarray, k: int) -> np.ndarray:
+    """Cox-de Boor: the degree-k basis (len(s), len(t)-k-1) from the degree-(k-1) one M."""
+    i = np.arange(len(t) - k - 1)
+    left = _safe_div(s[:, None] - t[i], t[i + k] - t[i]) * M[:, :-1]
+    right = _safe_div(t[i + k + 1] - s[:, None], t[i + k + 1] - t[i + 1]) * M[:, 1:]
+    return left + right
+
+
+def _differentiate(t: np.ndarray, M: np.ndarray, k: int) -> np.ndarray:
+    """d/ds of degree-k functions from the same derivative order of degree k-1, M:
+    N'_{i,k} = k (N_{i,k-1} / (t_{i+k} - t_i) - N_{i+1,k-1} / (t_{i+k+1} - t_{i+1}))."""
+    i = np.arange(len(t) - k - 1)
+    return k * (_safe_div(M[:, :-1], t[i + k] - t[i]) - _safe_div(M[:, 1:], t[i + k + 1] - t[i + 1]))
+
+
 @lru_cache(maxsize=64)
 def _basis_cached(n_ctrl: int, s_key: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    s = np.asarray(s_key)
+    """(N, N', N'') at s by the Cox-de Boor recursion (tests/test_bspline.py: equal to
+    scipy's BSpline to round-off); numpy only, so that importing the package does not
+    import scipy.interpolate (0.7 s; issue 17)."""
+    s = np.asarray(s_key, dtype=float)
     t = knots(n_ctrl)
+    # Degree 0: the indicator of each knot span [t_i, t_i+1); s = 1 belongs to the last one.
+    span = np.clip(np.searchsorted(t, s, side="right") - 1, DEGREE, n_ctrl - 1)
+    by_degree = [(span[:, None] == np.arange(len(t) - 1)).astype(float)]
+    for k in range(1, DEGREE + 1):
+        by_degree.append(_raise_degree(t, s, by_degree[-1], k))
     out = []
     for nu in range(3):
-        B = np.empty((len(s), n_ctrl))
-        for j in range(n_ctrl):
-            c = np.zeros(n_ctrl)
-            c[j] = 1.0
-            B[:, j] = BSpline(t, c, DEGREE, extrapolate=False)(s, nu=nu)
-        out.append(np.nan_to_num(B))
-    for B in out:
-        B.setflags(write=False)
+        M = by_degree[DEGREE - nu]
+        for k in range(DEGREE - nu + 1, DEGREE + 1):
+            M = _differentiate(t, M, k)
+        M.setflags(write=False)
+        out.append(M)
     return tuple(out)
 
 

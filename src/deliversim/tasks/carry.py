@@ -29,7 +29,6 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.mjcf import BOX_SIZE
 from deliversim.model.skeleton import Skeleton
-from deliversim.motion.bspline import fit
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks.clearance import chin
@@ -52,6 +51,7 @@ from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.refine import coarse_first, coarse_numerics
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import WEIGHT_RANGE, Numerics, _check_range
+from deliversim.tasks.walking_guess import walking_guess
 
 THESIS_LEG_LENGTH = 0.383 + 0.395  # m, thigh + shank (Table 2.2): the hip height (the ankle is at floor level)
 GRAVITY = 9.81  # m/s^2
@@ -288,55 +288,6 @@ def limit_pelvis_tilt(pb: PhaseProblem, bound: float = PELVIS_TILT_BOUND) -> Non
     pb.ubx[rows] = np.minimum(pb.ubx[rows], bound)
 
 
-def _smooth(s):
-    return 10 * s**3 - 15 * s**4 + 6 * s**5
-
-
-def walking_guess(
-    skel: Skeleton,
-    pb: CompiledPhase,
-    u_start: np.ndarray,
-    u_end: np.ndarray,
-    feet: dict,
-    box_rel: tuple[float, float],
-    duration: float | None = None,
-    more_extra: tuple[float, ...] = (),
-) -> np.ndarray:
-    """A kinematic first guess in foot-space coordinates.
-
-    u_start, u_end: (14,) foot-space states at s = 0 and 1; pelvis and upper body blend
-    between them (smoothstep) with the pelvis 10 cm lower than standing in between.
-    feet: side -> (s lift, s land) of a swing (None, None for a foot that stays down; its
-    ball blends from start to end otherwise, with a 6 cm arc). box_rel: initial (d, h).
-    more_extra: first values of the task's extras after (d, h, phi).
-    """
-    s = np.linspace(0.0, 1.0, 201)
-    b = _smooth(s)[:, None]
-    u = u_start + b * (u_end - u_start)
-    u[:, 0] = u_start[0] + (u_end[0] - u_start[0]) * s
-    u[:, 1] = np.minimum(u[:, 1], -0.10)  # a little knee flexion keeps both legs short of full extension
-    for j, side in enumerate(("r", "l")):
-        lift, land = feet[side]
-        col = 6 + 4 * j
-        if lift is None:
-            u[:, col : col + 4] = u_start[col : col + 4]
-            continue
-        w = np.clip((s - lift) / (land - lift), 0.0, 1.0)
-        u[:, col] = u_start[col] + (u_end[col] - u_start[col]) * _smooth(w)
-        u[:, col + 1] = 0.06 * np.sin(np.pi * w)
-        u[:, col + 2] = np.where(
-            s < lift,
-            u_start[col + 2] + (0.4 - u_start[col + 2]) * s / max(lift, 1e-9),
-            0.4 * (1 - w) + u_end[col + 2] * w,
-        )
-        u[:, col + 3] = np.where(s < lift, 0.0, 0.2 * np.sin(np.pi * w))
-    C = fit(u, pb.layout.n_ctrl, s)
-    F = np.zeros((pb.layout.n_samples, 12))
-    F[:, 1::2] = 1.0 / 6
-    phi = float(np.mean(C[:, 2:6].sum(axis=1)))
-    return pb.layout.pack(C, F, T=duration, extra=(*box_rel, phi, *more_extra))
-
-
 def to_walking_motion(skel: Skeleton, r, box_mass: float, phase: str) -> Motion:
     n = r.q.shape[0]
     t = np.linspace(0.0, r.duration, n)
@@ -397,7 +348,7 @@ def solve_carry(
                 return r, None
             what = f"the stance knee capped at {np.degrees(cap):.0f} deg"
             finer = coarse.n_samples < pb.layout.n_samples
-            return with_first_solve(r, first[-1], what + (f", on {coarse.n_samples} samples" if finer else "")), cap
+            return with_first_solve(r, first, what + (f", on {coarse.n_samples} samples" if finer else "")), cap
 
         r, cap = from_guess(COLD_STANCE_KNEE_CAPS[0])
         if cap is not None:  # cold: the lowest optimum of the caps (a multi-start)

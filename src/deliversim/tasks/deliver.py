@@ -39,7 +39,7 @@ from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import CompiledPhase, SolveResult
-from deliversim.tasks.refine import coarse_first, coarse_numerics
+from deliversim.tasks.refine import ROOT_RESIDUAL_STEPS, coarse_first, coarse_numerics, through_balance
 from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import LiftSettings
 from deliversim.tasks.transition import (
@@ -48,10 +48,13 @@ from deliversim.tasks.transition import (
     START_RIGHT,
     box_ceiling,
     first_step,
-    first_step_index,
     transition_numerics,
     transition_problem,
 )
+
+# What a cold start's first solve relaxes (summary.json's "start" of the phase).
+RELAXED = (f"the root residual relaxed to {' and '.join(f'{r:g}' for r in ROOT_RESIDUAL_STEPS)} weights "
+           "and the box-below-chin rows released")
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 MAX_STEPS = 20
@@ -220,54 +223,57 @@ def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> flo
     return skel.lengths["foot"] + (1.0 + first) * carry.extra["step_length_m"]
 
 
+def start_params(skel: Skeleton, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> dict:
+    """The start transition's parameters: from the lift's final state to the carrying
+    step's first state (the latter in the frame of a first step of 0; the problem moves it)."""
+    uc0, duc0 = _carry_start(carry, settings)
+    return {
+        "box_mass": settings.weight / skel.gravity,
+        "ankle_y": [0.0, 0.0],
+        "u0": foot_space_of(skel, lift.motion.q[-1])[0],
+        "du0": np.zeros(14),
+        "u1": _shifted_u(uc0, _carry_frame_shift(skel, carry, 0.0)),
+        "du1": duc0,
+        "step_length": carry.extra["step_length_m"],
+        "box_ceiling": box_ceiling(lift.motion, -1),
+    }
+
+
+def start_guess(skel: Skeleton, p: CompiledPhase, params: dict) -> np.ndarray:
+    """The start transition's kinematic guess on p (tasks.walking_guess): 1.6 s, the first
+    step FIRST_STEP_GUESS, from the lift's rest into the carrying step's state."""
+    u_guess = _shifted_u(np.asarray(params["u1"]), FIRST_STEP_GUESS * params["step_length"])
+    feet = {"l": START_LEFT[:2], "r": (START_RIGHT[1], 1.0)}
+    return walking_guess(skel, p, np.asarray(params["u0"]), u_guess, feet, (0.0, 0.0), 1.6, (FIRST_STEP_GUESS,),
+                         velocities=(np.asarray(params["du0"]), np.asarray(params["du1"])))
+
+
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
-    uc0, duc0 = _carry_start(carry, settings)
     L = carry.extra["step_length_m"]
-    u_start = foot_space_of(skel, lift.motion.q[-1])[0]
-    u_end = _shifted_u(uc0, _carry_frame_shift(skel, carry, 0.0))  # moved by the first step in the problem
     tpb = transition_problem(skel, transition_numerics("start"), "start")
-    feet1 = {"l": START_LEFT[:2], "r": (START_RIGHT[1], 1.0)}
-    box_mass = settings.weight / skel.gravity
-    params = {
-        "box_mass": box_mass,
-        "ankle_y": [0.0, 0.0],
-        "u0": u_start,
-        "du0": np.zeros(14),
-        "u1": u_end,
-        "du1": duc0,
-        "step_length": L,
-        "box_ceiling": box_ceiling(lift.motion, -1),
-    }
-    u_guess = _shifted_u(u_end, FIRST_STEP_GUESS * L)
-    held_first = []
+    params = start_params(skel, settings, lift, carry)
+    first_solves = []
 
-    def held(p):
-        """The kinematic guess solved on p with the first step held at FIRST_STEP_GUESS and
-        the box-below-chin rows released (docs/findings/carrying.md); released from there,
-        primal and dual (from the guess the free first step is infeasible for IPOPT), or the
-        kinematic x if that failed."""
-        x_kin = walking_guess(skel, p, u_start, u_guess, feet1, (0.0, 0.0), 1.6, (FIRST_STEP_GUESS,))
-        lbx, ubx = p.lbx.copy(), p.ubx.copy()
-        k = first_step_index(p)
-        lbx[k] = ubx[k] = FIRST_STEP_GUESS
-        h = p.solve(params, x_kin, lbx=lbx, ubx=ubx, ubg=released_chin(p))
-        held_first.append(h)
-        return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
+    def balanced(p):
+        """The kinematic guess solved on p through the balance continuation (tasks.refine.
+        through_balance) with the box-below-chin rows released: its primal and dual point,
+        or the kinematic x if that failed."""
+        h = through_balance(p, params, start_guess(skel, p, params), ubg=released_chin(p))
+        first_solves.append(h)
+        return (h.x, (h.lam_x, h.lam_g)) if h.success else start_guess(skel, p, params)
 
     coarse = coarse_numerics(transition_numerics("start"))
 
     def build_coarse():
         return transition_problem(skel, coarse, "start")
 
-    guess = coarse_first(tpb, build_coarse, params, held, held_first)
+    guess = coarse_first(tpb, build_coarse, params, balanced, first_solves)
     t1, x = _solve_transition(skel, "start", params, guess, "transition_1")
-    if held_first:
-        what = f"the first step held at {FIRST_STEP_GUESS:g}"
-        n = coarse.n_samples
-        what += "" if n >= tpb.layout.n_samples else f", on {n} samples"
-        t1.result = with_first_solve(t1.result, held_first[-1], what)
+    if first_solves:
+        n = min(coarse.n_samples, tpb.layout.n_samples)
+        t1.result = with_first_solve(t1.result, first_solves, f"{RELAXED}, on {n} samples")
     first = first_step(tpb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
     return t1, _carry_frame_shift(skel, carry, first)
@@ -302,11 +308,11 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     first = []
 
     def kinematic(p):
-        """The kinematic guess solved on p with the box-below-chin rows released, whose
-        primal and dual point starts the full solve (ten times fewer iterations:
-        docs/findings/performance.md), or the guess if that failed."""
-        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0)
-        h = p.solve(params, x_kin, ubg=released_chin(p))
+        """The kinematic guess solved on p through the balance continuation with the
+        box-below-chin rows released, whose primal and dual point starts the full solve (ten
+        times fewer iterations: docs/findings/performance.md), or the guess if that failed."""
+        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0, velocities=(duc0, np.zeros(14)))
+        h = through_balance(p, params, x_kin, ubg=released_chin(p))
         first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
@@ -314,7 +320,7 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
                               "transition_2")
     if first:
         n = min(coarse.n_samples, spb.layout.n_samples)
-        t2.result = with_first_solve(t2.result, first[-1], f"the box-below-chin rows released, on {n} samples")
+        t2.result = with_first_solve(t2.result, first, f"{RELAXED}, on {n} samples")
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
     q_stand = t2.motion.q[-1].copy()

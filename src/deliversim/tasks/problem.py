@@ -553,6 +553,23 @@ WARM_START_OPTIONS = {
 }
 
 
+# IPOPT options of a solve from a point near an optimum but without its multipliers (a
+# coarse grid's optimum resampled onto the fine grid): a small barrier, decreased
+# monotonically. The adaptive rule from mu_init 0.1 took 1.6-3x the iterations there
+# (docs/findings/performance.md, "Balance by continuation").
+NEAR_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3}
+
+
+@dataclass(frozen=True)
+class Start:
+    """Where a solve starts: x (size,), its multipliers (lam_x, lam_g) if known, and whether
+    x is near an optimum already (solved with NEAR_OPTIONS when it has no multipliers)."""
+
+    x: np.ndarray
+    lam: tuple[np.ndarray, np.ndarray] | None = None
+    near: bool = False
+
+
 @dataclass
 class CompiledPhase:
     """An IPOPT solver for one problem structure, reused across parameter values.
@@ -583,6 +600,7 @@ class CompiledPhase:
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None
+        self._near_solver: ca.Function | None = None
         # Held while its solvers run: a CasADi Function's work memory is its own, so two
         # threads solving with one problem at once would share it (and crash).
         self._busy = threading.Lock()
@@ -593,6 +611,14 @@ class CompiledPhase:
             opts = {**self.options, **WARM_START_OPTIONS}  # the same derivative Functions
             self._warm_solver = ca.nlpsol("phase_warm", "ipopt", self.nlp, opts)
         return self._warm_solver
+
+    @property
+    def near_solver(self) -> ca.Function:
+        """The solver of starts near an optimum without multipliers (NEAR_OPTIONS; built
+        on first use, cold starts only)."""
+        if self._near_solver is None:
+            self._near_solver = ca.nlpsol("phase_near", "ipopt", self.nlp, {**self.options, **NEAR_OPTIONS})
+        return self._near_solver
 
     @property
     def structure_key(self) -> str:
@@ -622,12 +648,14 @@ class CompiledPhase:
             raise KeyError(f"missing task parameters {missing}")
         return np.concatenate([np.atleast_1d(np.asarray(values[n], dtype=float)).ravel() for n in self.param_names])
 
-    def violation(self, x: np.ndarray, p: np.ndarray, ubg: np.ndarray | None = None) -> tuple[float, str]:
+    def violation(self, x: np.ndarray, p: np.ndarray, ubg: np.ndarray | None = None,
+                  lbg: np.ndarray | None = None) -> tuple[float, str]:
         """Largest violation of any constraint or bound (absolute units), and its name
-        (against ubg instead of the problem's upper constraint bounds if given)."""
+        (against ubg, lbg instead of the problem's constraint bounds if given)."""
         g, unit = (np.asarray(v).ravel() for v in self.g_fn(x, p))
         ubg = self.ubg if ubg is None else ubg
-        vg = (np.maximum(self.lbg - g, 0) + np.maximum(g - ubg, 0)) * np.abs(unit)
+        lbg = self.lbg if lbg is None else lbg
+        vg = (np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)) * np.abs(unit)
         vx = np.maximum(self.lbx - x, 0) + np.maximum(x - self.ubx, 0)
         vx[self.layout.slices()["F"]] *= float(np.max(np.abs(unit)))  # force bounds, in N
         ig, ix = int(np.argmax(vg)) if len(vg) else 0, int(np.argmax(vx))
@@ -645,23 +673,27 @@ class CompiledPhase:
         lam: tuple[np.ndarray, np.ndarray] | None = None,
         start: str = "guess",
         ubg: np.ndarray | None = None,
+        lbg: np.ndarray | None = None,
+        near: bool = False,
     ) -> SolveResult:
-        """Solve from x0 (size,); lam = (lam_x (size,), lam_g (n_g,)) makes it a warm start.
-        lbx, ubx, ubg replace the problem's bounds for this solve (a first solve with some
-        constraints held or released; success is judged against them)."""
+        """Solve from x0 (size,); lam = (lam_x (size,), lam_g (n_g,)) makes it a warm start;
+        near (without lam): x0 is near an optimum, start with a small barrier (NEAR_OPTIONS).
+        lbx, ubx, ubg, lbg replace the problem's bounds for this solve (a first solve with
+        some constraints held or released; success is judged against them)."""
         p = self.pack_params(params)
         lbx = self.lbx if lbx is None else lbx
         ubx = self.ubx if ubx is None else ubx
         ubg = self.ubg if ubg is None else ubg
-        solver = self.solver if lam is None else self.warm_solver
+        lbg = self.lbg if lbg is None else lbg
+        solver = self.warm_solver if lam is not None else self.near_solver if near else self.solver
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
         with solver_running(), self._busy:  # other phases' workers may run meanwhile (tasks.threads)
             t0 = time.perf_counter()
-            sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=ubg, **kw)
+            sol = solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **kw)
             wall = time.perf_counter() - t0
             stats = solver.stats()
         x = np.asarray(sol["x"]).ravel()
-        viol, worst = self.violation(x, p, ubg)
+        viol, worst = self.violation(x, p, ubg, lbg)
         q, qd, qdd, tau, F, T, eff = (np.asarray(v) for v in self.out_fn(x, p))
         return SolveResult(
             x=x,

@@ -5,6 +5,13 @@ them the motion must stay balanced: docs/findings/smooth_walking.md). From a kin
 guess IPOPT needs hundreds of iterations there; the same problem on two samples per knot
 interval (the same splines, a third of the work per iteration) takes them at a third of
 the cost, and its solution, resampled, starts the fine problem close to its optimum.
+
+From a kinematic guess the dynamics are far from balanced (the guess's root residual is
+several body weights), and IPOPT's path to balance wanders: the start transition's first
+solve took 190 to 1270 iterations from inputs equal to 1e-10. ``through_balance`` solves it
+with the root residual first allowed within ROOT_RESIDUAL_STEPS body weights, each step
+from the last one's primal and dual point, then exactly: 100-150 iterations
+(docs/findings/performance.md, "Balance by continuation").
 """
 
 from __future__ import annotations
@@ -13,10 +20,27 @@ from dataclasses import replace
 
 import numpy as np
 
-from deliversim.tasks.problem import CompiledPhase, SolveResult
+from deliversim.tasks.problem import CompiledPhase, SolveResult, Start
 from deliversim.tasks.settings import Numerics
 
 COARSE_SAMPLES_PER_KNOT = 2
+ROOT_RESIDUAL_STEPS = (0.3, 0.05)  # weights: the root residual's allowance, step by step, before 0
+
+
+def through_balance(p: CompiledPhase, params: dict, x0: np.ndarray, steps=ROOT_RESIDUAL_STEPS, **bounds) -> SolveResult:
+    """Solve p from x0 with the root residual within +-r (in the weights its rows are
+    scaled by) for r in steps, then 0, each solve warm-started from the last one's primal
+    and dual point; bounds (lbx, ubx, ubg) as for CompiledPhase.solve. Returns the last
+    solve, with the iterations and wall time of all."""
+    root = np.array(p.g_names) == "root_residual"
+    lam, iterations, wall = None, 0, 0.0
+    for r in (*steps, 0.0):
+        lbg, ubg = p.lbg.copy(), (p.ubg if bounds.get("ubg") is None else bounds["ubg"]).copy()
+        lbg[root], ubg[root] = -r, r
+        res = p.solve(params, x0, lbx=bounds.get("lbx"), ubx=bounds.get("ubx"), ubg=ubg, lbg=lbg, lam=lam)
+        iterations, wall = iterations + res.iterations, wall + res.wall_time
+        x0, lam = res.x, (res.lam_x, res.lam_g)
+    return replace(res, iterations=iterations, wall_time=wall)
 
 
 def coarse_numerics(num: Numerics) -> Numerics:
@@ -41,8 +65,9 @@ def resample(coarse: CompiledPhase, x: np.ndarray, fine: CompiledPhase) -> np.nd
 def coarse_first(fine: CompiledPhase, build_coarse, params: dict, guess_for, record: list):
     """A guess() for solve_from_seed_or_guess on the fine problem: guess_for(coarse) (x0,
     or (x0, (lam_x, lam_g))) solved on the coarse problem build_coarse() returns (built
-    only then: a seeded solve never needs it), resampled; the coarse SolveResult is
-    appended to record (for with_first_solve). Where the fine problem is no finer,
+    only then: a seeded solve never needs it), resampled (a problem.Start near an optimum
+    when the coarse solve converged); the coarse SolveResult is appended to record (for
+    with_first_solve). Where the fine problem is no finer,
     guess_for(fine) itself."""
 
     def guess() -> np.ndarray:
@@ -55,6 +80,8 @@ def coarse_first(fine: CompiledPhase, build_coarse, params: dict, guess_for, rec
         if not r.success and r.max_violation <= 1e-6:
             r = coarse.solve(params, r.x, lam=(r.lam_x, r.lam_g))
         record.append(r)
-        return resample(coarse, r.x if r.success else x0, fine)
+        if not r.success:
+            return resample(coarse, x0, fine)
+        return Start(resample(coarse, r.x, fine), near=True)  # a small barrier: it is close
 
     return guess

@@ -23,9 +23,8 @@ from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import nnls
 
-from deliversim.tasks.problem import CompiledPhase, SolveResult
+from deliversim.tasks.problem import CompiledPhase, SolveResult, Start
 
 SEED_DIR = Path(str(files("deliversim.tasks") / "data" / "seeds"))
 PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s, m
@@ -120,6 +119,8 @@ def blend(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] 
     near = _candidates(phase, pb, params, exclude)[:BLEND_SEEDS]
     if len(near) < 2:
         return None
+    from scipy.optimize import nnls  # here: 0.25 s to import, and most runs need no blend
+
     p, sc = pb.pack_params(params), _scales(pb)
     D = np.stack([(s.params - p) / sc for s in near], axis=1)  # (n_params, k)
     # min |D w| over w >= 0 with sum(w) = 1: the sum as a heavily weighted extra row
@@ -144,8 +145,8 @@ def solve_from_seed_or_guess(
     """Warm start from the blend of the nearest seeds (if there is one), else or if that
     fails from the nearest seed; if that fails, walk from the seed's parameters to
     these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
-    guess() (a callable returning x0, or (x0, (lam_x, lam_g)) to start from multipliers
-    too), restarting once from where that solve stopped if it stopped feasible but
+    guess() (a callable returning x0, (x0, (lam_x, lam_g)) to start from multipliers
+    too, or a problem.Start), restarting once from where that solve stopped if it stopped feasible but
     unconfirmed. kw go to CompiledPhase.solve. The result's
     iterations and wall_time count every attempt; its start says which path gave it."""
     seed = nearest(phase, pb, params, exclude)
@@ -155,8 +156,8 @@ def solve_from_seed_or_guess(
         seed = replace(seed, x=similar_start(pb, seed.x))
     spent = [0, 0.0]
 
-    def attempt(values: dict, x0, lam=None, start="guess") -> SolveResult:
-        r = pb.solve(values, x0, lam=lam, start=start, **kw)
+    def attempt(values: dict, x0, lam=None, start="guess", near=False) -> SolveResult:
+        r = pb.solve(values, x0, lam=lam, start=start, near=near, **kw)
         spent[0] += r.iterations
         spent[1] += r.wall_time
         return r
@@ -189,8 +190,9 @@ def solve_from_seed_or_guess(
         if r.success:
             return total(replace(r, start=f"{name}, {HOMOTOPY_STEPS} homotopy steps"))
     g = guess()
-    x0, lam = g if isinstance(g, tuple) else (g, None)
-    r = attempt(params, x0, lam)
+    if not isinstance(g, Start):
+        g = Start(*g) if isinstance(g, tuple) else Start(g)
+    r = attempt(params, g.x, g.lam, near=g.near)
     start = "guess" if seed is None else "guess (the seed failed)"
     if not r.success and r.max_violation <= FEASIBLE:
         # IPOPT stopped at a feasible point without confirming it (numerical trouble in the
@@ -200,15 +202,17 @@ def solve_from_seed_or_guess(
     return total(replace(r, start=start))
 
 
-def with_first_solve(r: SolveResult, first: SolveResult, what: str) -> SolveResult:
-    """r counting a first solve of the automatic guess (with `what` held or capped) in its
-    iterations and time, and its start label saying so."""
-    outcome = "solved" if first.success else "failed"
+def with_first_solve(r: SolveResult, first: list[SolveResult], what: str) -> SolveResult:
+    """r counting the first solves of the automatic guess (with `what` held, capped or
+    relaxed; then on the coarse grid) in its iterations and time, and its start label
+    saying so: whether the last of them converged, and their iterations."""
+    outcome = "solved" if first[-1].success else "failed"
+    its, wall = sum(f.iterations for f in first), sum(f.wall_time for f in first)
     return replace(
         r,
-        iterations=r.iterations + first.iterations,
-        wall_time=r.wall_time + first.wall_time,
-        start=f"{r.start} (first {outcome} with {what}, {first.iterations} it)",
+        iterations=r.iterations + its,
+        wall_time=r.wall_time + wall,
+        start=f"{r.start} (first {outcome} with {what}, {its} it)",
     )
 
 

@@ -226,31 +226,50 @@ def stick_figure(motion: Motion, n: int = 9) -> Figure:
     return fig
 
 
+# name -> (motion, time_axis, trace) -> Figure; the stick figure has no time axis (nor trace)
+FIGURES = {
+    "motion": lambda motion, time_axis, trace: stick_figure(motion),
+    "joint_angles": joint_angle_figure,
+    "joint_torques": joint_torque_figure,
+    "grf": grf_figure,
+}
+
+
+def figure_names(time_axis: str = "real") -> list[str]:
+    """The figures write_figures draws on time_axis: the stick figure ('motion') only on the
+    real one (it has no time axis, so the phase-axis set would draw it twice)."""
+    check_time_axis(time_axis)
+    return [n for n in FIGURES if time_axis == "real" or n != "motion"]
+
+
+def write_figure(motion: Motion, out_dir: str | Path, name: str, compare: dict | None = None, *,
+                 time_axis: str = "real", dpi: int = DPI) -> Path:
+    """Write one of figure_names(time_axis) as out_dir/<name>.png; returns its path (the
+    arguments as for write_figures). One figure at a time, so that a run folder's figures
+    can be drawn in separate processes (deliversim.viz.background)."""
+    if name not in figure_names(time_axis):
+        raise ValueError(f"no figure {name!r} on the {time_axis} axis; one of {figure_names(time_axis)}")
+    trace = None if compare is None else check_trace(compare)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fig = FIGURES[name](motion, time_axis, trace)
+    path = out / f"{name}.png"
+    save_png(fig, path, dpi)
+    return path
+
+
 def write_figures(motion: Motion, out_dir: str | Path, compare: dict | None = None, *,
                   time_axis: str = "real", dpi: int = DPI) -> dict[str, Path]:
-    """Write motion.png (only for time_axis 'real': the stick figure has no time axis, so the
-    phase-axis set would draw it twice), joint_angles.png, joint_torques.png, grf.png.
+    """Write motion.png (only for time_axis 'real'), joint_angles.png, joint_torques.png,
+    grf.png.
 
     compare: a MuJoCo replay trace (format in deliversim.viz.trace), overlaid dashed on
     the angle, torque and GRF figures; None for the prediction alone.
     time_axis: 'real' (s) or 'phase' (each phase an equal share of the axis, %).
     Returns {'motion' (real axis only) | 'joint_angles' | 'joint_torques' | 'grf': path}.
     """
-    check_time_axis(time_axis)
-    trace = None if compare is None else check_trace(compare)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    figs = {} if time_axis == "phase" else {"motion": stick_figure(motion)}  # it has no time axis
-    figs |= {
-        "joint_angles": joint_angle_figure(motion, time_axis, trace),
-        "joint_torques": joint_torque_figure(motion, time_axis, trace),
-        "grf": grf_figure(motion, time_axis, trace),
-    }
-    paths = {}
-    for name, fig in figs.items():
-        paths[name] = out / f"{name}.png"
-        save_png(fig, paths[name], dpi)
-    return paths
+    return {n: write_figure(motion, out_dir, n, compare, time_axis=time_axis, dpi=dpi)
+            for n in figure_names(time_axis)}
 
 
 COMPARE_TITLES = {"grf_r_z": "Right foot vertical GRF", "grf_r_y": "Right foot fore-aft GRF",
