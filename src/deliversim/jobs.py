@@ -91,7 +91,7 @@ def write_run(
         figures.submit(write_gait_cycle, motion, step, tmp / "figures")
         ergo = ergonomic_summary(motion, niosh)
         figures.submit(write_ergonomics_figure, tmp, motion, ergo)
-        write_trajectory_csv(motion, tmp / "trajectory.csv")
+        figures.submit(write_trajectory_csv, motion, tmp / "trajectory.csv")  # 0.6 s, a file only
         from deliversim.model.body import write_body
 
         summary_dict["body"] = write_body(tmp, motion.skeleton, body)
@@ -110,8 +110,7 @@ def write_run(
             trace = fw.as_trace()
             if validate:
                 write_json(report, tmp / VALIDATION)
-                (tmp / FIGURE).parent.mkdir(parents=True, exist_ok=True)
-                (tmp / FIGURE).write_bytes(grf_figure_png(motion, fw, ol, report))
+                figures.submit(_write_bytes_of, tmp / FIGURE, grf_figure_png, motion, fw, ol, report)
                 summary_dict["validation"] = {"passed": report["passed"], "file": VALIDATION,
                                               "failed_checks": failed_checks(report)}
                 sys.stdout.write("\n".join(summary_lines(report)) + "\n")
@@ -138,8 +137,8 @@ def write_run(
             moves.append((tmp_mp4, Path(video)))
         from deliversim.interop import write_opensim
 
-        write_opensim(tmp / "opensim", motion)
-        figures.wait()  # the report embeds them
+        figures.submit(write_opensim, tmp / "opensim", motion)  # files only: beside the rest
+        figures.wait()  # the report embeds the figures
         write_ergonomics(tmp, motion, summary_dict, niosh, ergo=ergo)
         if extra is not None:
             extra(tmp)
@@ -149,6 +148,12 @@ def write_run(
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(src, dest) if src.exists() else None  # also across file systems
     return out
+
+
+def _write_bytes_of(path: Path, draw: Callable[..., bytes], *args) -> None:
+    """path <- draw(*args) (a figure's PNG bytes), its folder made."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(draw(*args))
 
 
 def finish_run(args, cfg, skel: Skeleton, command: str, motion: Motion, phases: dict, more: dict | None = None) -> Path:

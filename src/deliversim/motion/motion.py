@@ -61,7 +61,18 @@ class Motion:
         return slice(int(idx[0]), int(idx[-1]) + 1)
 
     def points(self) -> dict[str, np.ndarray]:
-        """Named point positions, each (N, 2) (m), from deliversim.dynamics.point_kinematics."""
+        """Named point positions, each (N, 2) (m), from deliversim.dynamics.point_kinematics.
+
+        Kept for the q, box masses and skeleton they were computed from (a run folder's
+        writing asks for them six times: 0.07 s each for a delivery); copies are returned."""
+        key = (id(self.skeleton), hash(self.q.tobytes()), hash(self.box_mass.tobytes()))
+        cached = self.__dict__.get("_points")
+        if cached is None or cached[0] != key:
+            cached = (key, self._compute_points())
+            object.__setattr__(self, "_points", cached)  # frozen: the cache is not a field
+        return {n: v.copy() for n, v in cached[1].items()}
+
+    def _compute_points(self) -> dict[str, np.ndarray]:
         fns = dynamics_functions(self.skeleton)
         pos = np.empty((len(self.time), len(fns.point_names), 2))
         for m in np.unique(self.box_mass):

@@ -46,11 +46,16 @@ def contact_wrenches(m: mujoco.MjModel, d: mujoco.MjData, ids: TwinIds, f_contac
 
     Needs d's kinematics (site_xpos, xipos) to be current.
     """
-    F = np.zeros((len(ids.contact_site), 3))
-    F[:, 1:] = np.reshape(f_contact, (-1, 2))
+    fy, fz = np.reshape(f_contact, (-1, 2)).T
     r = d.site_xpos[ids.contact_site] - d.xipos[ids.contact_body]
+    wrench = np.zeros((len(fy), 6))
+    wrench[:, 1], wrench[:, 2] = fy, fz
+    # r x F with F = (0, fy, fz), written out (np.cross costs 10x more on six rows)
+    wrench[:, 3] = r[:, 1] * fz - r[:, 2] * fy
+    wrench[:, 4] = -r[:, 0] * fz
+    wrench[:, 5] = r[:, 0] * fy
     xfrc = np.zeros((m.nbody, 6))
-    np.add.at(xfrc, ids.contact_body, np.hstack([F, np.cross(r, F)]))
+    np.add.at(xfrc, ids.contact_body, wrench)
     return xfrc
 
 
