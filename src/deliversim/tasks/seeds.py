@@ -119,10 +119,12 @@ def blend(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] 
     near = _candidates(phase, pb, params, exclude)[:BLEND_SEEDS]
     if len(near) < 2:
         return None
-    from scipy.optimize import nnls  # here: 0.25 s to import, and most runs need no blend
-
     p, sc = pb.pack_params(params), _scales(pb)
     D = np.stack([(s.params - p) / sc for s in near], axis=1)  # (n_params, k)
+    if not np.any(D[:, 0]):  # the nearest seed is these very inputs: it takes all the weight
+        return None
+    from scipy.optimize import nnls  # here: 0.6 s to import, and a run at a seed needs no blend
+
     # min |D w| over w >= 0 with sum(w) = 1: the sum as a heavily weighted extra row
     rho = 1e3 * max(1.0, float(np.abs(D).max()))
     w, _ = nnls(np.vstack([D, np.full((1, len(near)), rho)]), np.r_[np.zeros(len(p)), rho])
