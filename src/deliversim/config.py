@@ -44,6 +44,7 @@ NUMERICS_RANGES = {
     "pelvis_acceleration": (0.0, 10.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
+    "seeded_mumps_pivot_order": (0, 7),
     "balance_checks": (0, 9),
     "balance_tolerance": (1e-6, 0.1),
 }

@@ -513,6 +513,7 @@ class PhaseProblem:
             self._progress,
             self.skel.stature / REFERENCE_STATURE,
             assembled,
+            self.num.seeded_mumps_pivot_order,
         )
 
 
@@ -597,10 +598,12 @@ class CompiledPhase:
     # for the thesis's body, are made geometrically similar by it (tasks.seeds.similar_start).
     length_scale: float = 1.0
     assembled: AssembledNLP | None = None  # the cheap expressions and per-sample blocks behind nlp
+    seeded_pivot_order: int = 7  # MUMPS's ordering from seeds (Numerics.seeded_mumps_pivot_order)
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None
         self._near_solver: ca.Function | None = None
+        self._seeded_solver: ca.Function | None = None
         # Held while its solvers run: a CasADi Function's work memory is its own, so two
         # threads solving with one problem at once would share it (and crash).
         self._busy = threading.Lock()
@@ -611,6 +614,17 @@ class CompiledPhase:
             opts = {**self.options, **WARM_START_OPTIONS}  # the same derivative Functions
             self._warm_solver = ca.nlpsol("phase_warm", "ipopt", self.nlp, opts)
         return self._warm_solver
+
+    @property
+    def seeded_solver(self) -> ca.Function:
+        """The warm-start solver of starts from the stored seeds (seeded_pivot_order; the
+        same as warm_solver where that is MUMPS's own choice)."""
+        if self.seeded_pivot_order == 7:
+            return self.warm_solver
+        if self._seeded_solver is None:
+            opts = {**self.options, **WARM_START_OPTIONS, "ipopt.mumps_pivot_order": self.seeded_pivot_order}
+            self._seeded_solver = ca.nlpsol("phase_seeded", "ipopt", self.nlp, opts)
+        return self._seeded_solver
 
     @property
     def near_solver(self) -> ca.Function:
@@ -675,9 +689,11 @@ class CompiledPhase:
         ubg: np.ndarray | None = None,
         lbg: np.ndarray | None = None,
         near: bool = False,
+        seeded: bool = False,
     ) -> SolveResult:
         """Solve from x0 (size,); lam = (lam_x (size,), lam_g (n_g,)) makes it a warm start;
         near (without lam): x0 is near an optimum, start with a small barrier (NEAR_OPTIONS).
+        seeded (with lam): x0 and lam are a stored seed or a blend of seeds (seeded_solver).
         lbx, ubx, ubg, lbg replace the problem's bounds for this solve (a first solve with
         some constraints held or released; success is judged against them)."""
         p = self.pack_params(params)
@@ -685,7 +701,10 @@ class CompiledPhase:
         ubx = self.ubx if ubx is None else ubx
         ubg = self.ubg if ubg is None else ubg
         lbg = self.lbg if lbg is None else lbg
-        solver = self.warm_solver if lam is not None else self.near_solver if near else self.solver
+        if lam is not None:
+            solver = self.seeded_solver if seeded else self.warm_solver
+        else:
+            solver = self.near_solver if near else self.solver
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
         with solver_running(), self._busy:  # other phases' workers may run meanwhile (tasks.threads)
             t0 = time.perf_counter()

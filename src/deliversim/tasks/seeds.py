@@ -159,7 +159,8 @@ def solve_from_seed_or_guess(
     spent = [0, 0.0]
 
     def attempt(values: dict, x0, lam=None, start="guess", near=False) -> SolveResult:
-        r = pb.solve(values, x0, lam=lam, start=start, near=near, **kw)
+        seeded = start.startswith(("seed ", "blend of seeds"))  # a seed, a blend, a homotopy step from a seed
+        r = pb.solve(values, x0, lam=lam, start=start, near=near, seeded=seeded, **kw)
         spent[0] += r.iterations
         spent[1] += r.wall_time
         return r
