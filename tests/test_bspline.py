@@ -45,18 +45,20 @@ def test_partition_of_unity_and_nonnegative_weights(n_ctrl):
 
 
 @pytest.mark.parametrize("n_ctrl", [4, 8, 13, 23])
-def test_basis_equals_scipys_bspline_between_and_at_the_knots(n_ctrl):
-    """The Cox-de Boor recursion (numpy) against scipy's BSpline, the reference it replaced:
-    values and both derivatives to round-off, on the right of every interior knot."""
+def test_basis_equals_scipys_bspline_bit_for_bit(n_ctrl):
+    """The numpy de Boor recursion against scipy's BSpline, the reference it replaced:
+    values and both derivatives, the same bits (the same operations in the same order), at
+    and between the knots (an interior knot belongs to the span on its right)."""
     from scipy.interpolate import BSpline
 
     t = knots(n_ctrl)
-    s = np.concatenate([np.linspace(0.0, 1.0, 401), t])
+    rng = np.random.default_rng(n_ctrl)
+    s = np.round(np.concatenate([np.linspace(0.0, 1.0, 401), t, rng.random(200)]), 15)  # as basis() keys them
     for nu, mine in enumerate(basis(n_ctrl, s)):
         ref = np.nan_to_num(np.column_stack([
-            BSpline(t, np.eye(n_ctrl)[j], DEGREE, extrapolate=False)(np.clip(s, 0, 1), nu=nu) for j in range(n_ctrl)
+            BSpline(t, np.eye(n_ctrl)[j], DEGREE, extrapolate=False)(s, nu=nu) for j in range(n_ctrl)
         ]))
-        np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-14 * np.abs(ref).max())
+        np.testing.assert_array_equal(mine, ref)
 
 
 def test_knot_vector_and_too_few_control_points():

@@ -113,11 +113,8 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
     assert plain.result.start == f"seed {nearest.name}"
     # The step has several optima close together (docs/findings/seeds.md): the blend's start
     # ends in one at least as low as the nearest seed's; restarted without its multipliers,
-    # the nearest seed's solve falls into the blend's. Neighbouring optima lie ~1e-5 apart in
-    # objective, one optimum reached from two starts agrees to ~5e-8 (IPOPT's tolerance; 2.4e-8
-    # seen here): 1e-6 tells "as low" from "another, higher optimum" (1e-9 was finer than the
-    # solver, and failed on round-off alone: docs/findings/seeds.md).
-    assert blended.result.objective <= plain.result.objective * (1 + 1e-6)
+    # the nearest seed's solve falls into the blend's.
+    assert blended.result.objective <= plain.result.objective * (1 + 1e-9)
     assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-4)
     again = pb.solve(plain.params, plain.result.x)
     # The same optimum: neighbouring ones lie ~1e-5 apart in objective (docs/findings/seeds.md),

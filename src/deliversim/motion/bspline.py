@@ -23,45 +23,50 @@ def knots(n_ctrl: int) -> np.ndarray:
     return np.concatenate([[0.0] * DEGREE, inner, [1.0] * DEGREE])
 
 
-def _safe_div(a: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """a / d with 0 where d is 0 (the repeated knots of a clamped vector: 0/0 := 0)."""
-    return np.divide(a, d, out=np.zeros_like(a), where=d > 0)
-
-
-def _raise_degree(t: np.ndarray, s: np.ndarray, M: np.ndarray, k: int) -> np.ndarray:
-    """Cox-de Boor: the degree-k basis (len(s), len(t)-k-1) from the degree-(k-1) one M."""
-    i = np.arange(len(t) - k - 1)
-    left = _safe_div(s[:, None] - t[i], t[i + k] - t[i]) * M[:, :-1]
-    right = _safe_div(t[i + k + 1] - s[:, None], t[i + k + 1] - t[i + 1]) * M[:, 1:]
-    return left + right
-
-
-def _differentiate(t: np.ndarray, M: np.ndarray, k: int) -> np.ndarray:
-    """d/ds of degree-k functions from the same derivative order of degree k-1, M:
-    N'_{i,k} = k (N_{i,k-1} / (t_{i+k} - t_i) - N_{i+1,k-1} / (t_{i+k+1} - t_{i+1}))."""
-    i = np.arange(len(t) - k - 1)
-    return k * (_safe_div(M[:, :-1], t[i + k] - t[i]) - _safe_div(M[:, 1:], t[i + k + 1] - t[i + 1]))
+def _de_boor(t: np.ndarray, s: np.ndarray, ell: np.ndarray, m: int) -> np.ndarray:
+    """(len(s), DEGREE + 1): the m-th derivatives of the nonzero basis functions
+    N_{ell-3..ell} at s, t[ell] <= s < t[ell+1]: scipy's _deBoor_D (the recursion of
+    de Boor, its "derivative" steps for the last m degrees), vectorised over s in the same
+    floating-point operations, so that the values are scipy's bit for bit (the solutions
+    follow IPOPT's path, which round-off changes: docs/findings/seeds.md)."""
+    k = DEGREE
+    h = np.zeros((len(s), k + 1))
+    h[:, 0] = 1.0
+    for j in range(1, k + 1):
+        hh = h[:, :j].copy()
+        h[:, 0] = 0.0
+        for n in range(1, j + 1):
+            xb, xa = t[ell + n], t[ell + n - j]
+            same = xb == xa
+            d = np.where(same, 1.0, xb - xa)
+            if j <= k - m:
+                w = hh[:, n - 1] / d
+                h[:, n - 1] = np.where(same, h[:, n - 1], h[:, n - 1] + w * (xb - s))
+                h[:, n] = np.where(same, 0.0, w * (s - xa))
+            else:
+                w = j * hh[:, n - 1] / d
+                h[same, m] = 0.0  # scipy's own reset where two knots coincide
+                h[~same, n - 1] -= w[~same]
+                h[~same, n] = w[~same]
+    return h
 
 
 @lru_cache(maxsize=64)
 def _basis_cached(n_ctrl: int, s_key: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(N, N', N'') at s by the Cox-de Boor recursion (tests/test_bspline.py: equal to
-    scipy's BSpline to round-off); numpy only, so that importing the package does not
-    import scipy.interpolate (0.7 s; issue 17)."""
+    """(N, N', N'') at s, as scipy.interpolate.BSpline evaluates them (tests/test_bspline.py:
+    the same bits), in numpy only: importing the package does not import scipy.interpolate
+    (0.7 s; issue 17)."""
     s = np.asarray(s_key, dtype=float)
     t = knots(n_ctrl)
-    # Degree 0: the indicator of each knot span [t_i, t_i+1); s = 1 belongs to the last one.
-    span = np.clip(np.searchsorted(t, s, side="right") - 1, DEGREE, n_ctrl - 1)
-    by_degree = [(span[:, None] == np.arange(len(t) - 1)).astype(float)]
-    for k in range(1, DEGREE + 1):
-        by_degree.append(_raise_degree(t, s, by_degree[-1], k))
+    # The knot span t[ell] <= s < t[ell+1]; s = 1 belongs to the last one (scipy's rule).
+    ell = np.clip(np.searchsorted(t, s, side="right") - 1, DEGREE, n_ctrl - 1)
+    rows = np.arange(len(s))[:, None]
     out = []
     for nu in range(3):
-        M = by_degree[DEGREE - nu]
-        for k in range(DEGREE - nu + 1, DEGREE + 1):
-            M = _differentiate(t, M, k)
-        M.setflags(write=False)
-        out.append(M)
+        B = np.zeros((len(s), n_ctrl))
+        B[rows, ell[:, None] - DEGREE + np.arange(DEGREE + 1)] = _de_boor(t, s, ell, nu) + 0.0  # no -0.0
+        B.setflags(write=False)
+        out.append(B)
     return tuple(out)
 
 

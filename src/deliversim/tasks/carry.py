@@ -68,7 +68,6 @@ JOINS = ("heel_strike", "mid_stance")
 # Constraint samples of a step (and of the stop): 4 per knot interval, the root residual
 # between them within ~3 % of the weight; 2 gave up to 11 % (docs/findings/smooth_walking.md)
 CARRY_SAMPLES = 41
-AMD = 0  # MUMPS's AMD ordering: the walking phases' starts from seeds (Numerics.seeded_mumps_pivot_order)
 FORCE_RATE = 1e-3  # weight of int (dF/dt / weight)^2 dt in walking (Numerics.force_rate)
 TORQUE_RATE = 1e-3  # weight of int (dtau/dt / torque range)^2 dt in walking (Numerics.torque_rate)
 PELVIS_ACCELERATION = 1e-2  # weight of the pelvis pitch acceleration in walking (Numerics.pelvis_acceleration)
@@ -116,7 +115,6 @@ def carry_numerics() -> Numerics:
     return Numerics(
         n_ctrl=13,
         n_samples=CARRY_SAMPLES,
-        seeded_mumps_pivot_order=AMD,
         force_regularisation=1e-2,
         max_iter=1500,
         checks_per_interval=3,
@@ -344,7 +342,9 @@ def solve_carry(
                 first.append(c)
                 return (c.x, (c.lam_x, c.lam_g)) if c.success else x_kin
 
-            guess = coarse_first(pb, build_coarse, params, capped, first)
+            # The fine step from the coarse one with IPOPT's default barrier: the small one
+            # took 1500 iterations from one cap (docs/findings/performance.md).
+            guess = coarse_first(pb, build_coarse, params, capped, first, near=False)
             r = solve_from_seed_or_guess("carry", pb, params, guess, exclude_seeds)
             if not first:
                 return r, None

@@ -62,12 +62,12 @@ def resample(coarse: CompiledPhase, x: np.ndarray, fine: CompiledPhase) -> np.nd
     return np.clip(fine.layout.pack(v["C"], F, v["T"], v["extra"]), fine.lbx, fine.ubx)
 
 
-def coarse_first(fine: CompiledPhase, build_coarse, params: dict, guess_for, record: list):
+def coarse_first(fine: CompiledPhase, build_coarse, params: dict, guess_for, record: list, near: bool = True):
     """A guess() for solve_from_seed_or_guess on the fine problem: guess_for(coarse) (x0,
     or (x0, (lam_x, lam_g))) solved on the coarse problem build_coarse() returns (built
-    only then: a seeded solve never needs it), resampled (a problem.Start near an optimum
-    when the coarse solve converged); the coarse SolveResult is appended to record (for
-    with_first_solve). Where the fine problem is no finer,
+    only then: a seeded solve never needs it), resampled (a problem.Start, near an optimum
+    if near and the coarse solve converged); the coarse SolveResult is appended to record
+    (for with_first_solve). Where the fine problem is no finer,
     guess_for(fine) itself."""
 
     def guess() -> np.ndarray:
@@ -82,6 +82,6 @@ def coarse_first(fine: CompiledPhase, build_coarse, params: dict, guess_for, rec
         record.append(r)
         if not r.success:
             return resample(coarse, x0, fine)
-        return Start(resample(coarse, r.x, fine), near=True)  # a small barrier: it is close
+        return Start(resample(coarse, r.x, fine), near=near)  # near: a small barrier, it is close
 
     return guess

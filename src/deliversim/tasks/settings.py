@@ -56,10 +56,9 @@ class Numerics:
     mu_strategy: str = "adaptive"  # IPOPT barrier update
     mu_init: float = 0.1
     # MUMPS's fill-reducing ordering (IPOPT's mumps_pivot_order) in the warm starts from the
-    # stored seeds and their blends: 7, its own choice (the lifts); 0, AMD (the walking
-    # phases: the start transition between seeds in 21 iterations, 4.2 s, against 38 and
-    # 12.0 s). Every other solve keeps MUMPS's choice: in the cold starts AMD was slower
-    # (docs/findings/performance.md).
+    # stored seeds and their blends: 7, its own choice; 0, AMD (the transitions: the start
+    # between seeds in 21 iterations, 4.2 s, against 38 and 12.0 s). Every other solve keeps
+    # MUMPS's choice: in the cold starts AMD was slower (docs/findings/performance.md).
     seeded_mumps_pivot_order: int = 7
     checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
     # Balance points inside each sample interval where the root residual (within

@@ -58,6 +58,7 @@ FIRST_STEP_BOUNDS = (0.6, 1.0)
 # m, the hand's highest height above the pelvis point in a transition: the carrying step's
 # (or the start's, if higher: box_ceiling); without it the box swings overhead above 1.3 m/s.
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
+AMD = 0  # MUMPS's AMD ordering (Numerics.seeded_mumps_pivot_order)
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 
 
@@ -67,7 +68,9 @@ def transition_numerics(kind: str) -> Numerics:
     control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
     on two the root residual between samples reached 29 % of the weight and the left hip
     126 % of its strength: docs/findings/smooth_walking.md)."""
-    num = replace(carry_numerics(), max_iter=1500)
+    # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
+    # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
+    num = replace(carry_numerics(), max_iter=1500, seeded_mumps_pivot_order=AMD)
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind == "start" else num
 
 
