@@ -260,9 +260,10 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
         """The kinematic guess solved on p through the balance continuation (tasks.refine.
         through_balance) with the box-below-chin rows released: its primal and dual point,
         or the kinematic x if that failed."""
-        h = through_balance(p, params, start_guess(skel, p, params), ubg=released_chin(p))
+        x_kin = start_guess(skel, p, params)
+        h = through_balance(p, params, x_kin, ubg=released_chin(p))
         first_solves.append(h)
-        return (h.x, (h.lam_x, h.lam_g)) if h.success else start_guess(skel, p, params)
+        return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
     coarse = coarse_numerics(transition_numerics("start"))
 

@@ -557,7 +557,7 @@ WARM_START_OPTIONS = {
 # IPOPT options of a solve from a point near an optimum but without its multipliers (a
 # coarse grid's optimum resampled onto the fine grid): a small barrier, decreased
 # monotonically. The adaptive rule from mu_init 0.1 took 1.6-3x the iterations there
-# (docs/findings/performance.md, "Balance by continuation").
+# (docs/findings/performance.md, "A guess within reach, balance by continuation...").
 NEAR_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3}
 
 

@@ -11,7 +11,7 @@ several body weights), and IPOPT's path to balance wanders: the start transition
 solve took 190 to 1270 iterations from inputs equal to 1e-10. ``through_balance`` solves it
 with the root residual first allowed within ROOT_RESIDUAL_STEPS body weights, each step
 from the last one's primal and dual point, then exactly: 100-150 iterations
-(docs/findings/performance.md, "Balance by continuation").
+(docs/findings/performance.md, "A guess within reach, balance by continuation...").
 """
 
 from __future__ import annotations
@@ -27,17 +27,18 @@ COARSE_SAMPLES_PER_KNOT = 2
 ROOT_RESIDUAL_STEPS = (0.3, 0.05)  # weights: the root residual's allowance, step by step, before 0
 
 
-def through_balance(p: CompiledPhase, params: dict, x0: np.ndarray, steps=ROOT_RESIDUAL_STEPS, **bounds) -> SolveResult:
+def through_balance(p: CompiledPhase, params: dict, x0: np.ndarray, ubg: np.ndarray | None = None,
+                    steps=ROOT_RESIDUAL_STEPS) -> SolveResult:
     """Solve p from x0 with the root residual within +-r (in the weights its rows are
     scaled by) for r in steps, then 0, each solve warm-started from the last one's primal
-    and dual point; bounds (lbx, ubx, ubg) as for CompiledPhase.solve. Returns the last
-    solve, with the iterations and wall time of all."""
+    and dual point; ubg replaces the other rows' upper bounds, as for CompiledPhase.solve.
+    Returns the last solve, with the iterations and wall time of all."""
     root = np.array(p.g_names) == "root_residual"
     lam, iterations, wall = None, 0, 0.0
     for r in (*steps, 0.0):
-        lbg, ubg = p.lbg.copy(), (p.ubg if bounds.get("ubg") is None else bounds["ubg"]).copy()
-        lbg[root], ubg[root] = -r, r
-        res = p.solve(params, x0, lbx=bounds.get("lbx"), ubx=bounds.get("ubx"), ubg=ubg, lbg=lbg, lam=lam)
+        lbg, upper = p.lbg.copy(), (p.ubg if ubg is None else ubg).copy()
+        lbg[root], upper[root] = -r, r
+        res = p.solve(params, x0, ubg=upper, lbg=lbg, lam=lam)
         iterations, wall = iterations + res.iterations, wall + res.wall_time
         x0, lam = res.x, (res.lam_x, res.lam_g)
     return replace(res, iterations=iterations, wall_time=wall)
