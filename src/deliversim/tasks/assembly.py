@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from deliversim.tasks import stored
 from deliversim.tasks.compiled import compiled
 
 
@@ -150,16 +151,12 @@ class AssembledNLP:
         return ca.Function(name, [X, P], ca.Function(f"{name}_cheap", list(self.symbols), outputs)(X, W, P))
 
 
-def assemble(x: ca.SX, p: ca.SX, f, g, blocks: list[SampledBlock], p_offsets: dict[str, int]) -> AssembledNLP:
-    """The NLP min f s.t. g, with the block symbols standing for W(z), as an MX NLP whose
-    Jacobian, gradient and Hessian of the Lagrangian are assembled as in the module docstring."""
-    nx = x.shape[0]
-    wv = ca.vertcat(*[ca.vec(b.symbols) for b in blocks]) if blocks else ca.SX(0, 1)
-    nwv = wv.shape[0]
+def _cheap_derivatives(x: ca.SX, wv: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX) -> list[ca.Function]:
+    """[cheap_jac, cheap_hess]: the first and second derivatives of the cheap expressions in
+    (x, w), with Phi = sigma f + lam . g (the module docstring's terms)."""
     sigma, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", g.shape[0])
     phi = sigma * f + ca.dot(lam, g)
     phi_x, phi_w = ca.gradient(phi, x), ca.gradient(phi, wv)
-    cheap_fg = ca.Function("cheap_fg", [x, wv, p], [f, g])
     cheap_jac = ca.Function(
         "cheap_jac", [x, wv, p], [ca.gradient(f, x), ca.gradient(f, wv), ca.jacobian(g, x), ca.jacobian(g, wv)]
     )
@@ -170,6 +167,17 @@ def assemble(x: ca.SX, p: ca.SX, f, g, blocks: list[SampledBlock], p_offsets: di
         # duration's dense row and column in a transition)
         [ca.hessian(phi, x)[0], ca.jacobian(phi_x, wv), ca.hessian(phi, wv)[0], phi_w],
     )
+    return [cheap_jac, cheap_hess]
+
+
+def assemble(x: ca.SX, p: ca.SX, f, g, blocks: list[SampledBlock], p_offsets: dict[str, int]) -> AssembledNLP:
+    """The NLP min f s.t. g, with the block symbols standing for W(z), as an MX NLP whose
+    Jacobian, gradient and Hessian of the Lagrangian are assembled as in the module docstring."""
+    nx = x.shape[0]
+    wv = ca.vertcat(*[ca.vec(b.symbols) for b in blocks]) if blocks else ca.SX(0, 1)
+    nwv = wv.shape[0]
+    cheap_fg = ca.Function("cheap_fg", [x, wv, p], [f, g])
+    cheap_jac, cheap_hess = stored.derived(cheap_fg, lambda: _cheap_derivatives(x, wv, p, f, g))
 
     X, P = ca.MX.sym("x", nx), ca.MX.sym("p", p.shape[0])
     XP = ca.vertcat(X, P)
