@@ -3,13 +3,14 @@
 Assembling a phase's NLP (deliversim.tasks.assembly) differentiates its cheap SX
 expressions f(x, w, p) and g(x, w, p) symbolically: the gradient, the Jacobians and the
 Hessian of the Lagrangian, 1.0 s of a start transition's 1.7 s of assembly. They depend
-only on the phase's structure, so they are serialised (CasADi's StringSerializer, the same
-graph, so the same bits; zlib-compressed, 0.3-2.2 MB an entry) into the cache folder (``deliversim.cache``) under a hash of the
-expressions' own serialisation, of this code and of the CasADi version, and read back by
-the next run with the same structure in a tenth of the time. A changed structure hashes to
-another file; a stale one is never read. Written to a temporary name and renamed into place:
-two processes storing the same entry both end with a whole file. The least recently used
-entries are deleted while the folder holds more than MAX_BYTES.
+only on the phase's structure, so they are serialised (CasADi's StringSerializer: the same
+graph, so the same bits; zlib-compressed, 0.3-2.2 MB an entry) into the cache folder
+(``deliversim.cache``) under a hash of the expressions' own serialisation, of this code
+and of the CasADi version, and read back by the next run with the same structure in half
+the time. A changed structure hashes to another file; a stale one is never read. Written
+to a temporary name and renamed into place: two processes storing the same entry both end
+with a whole file. The least recently used entries are deleted while the folder holds more
+than MAX_BYTES.
 
 ``DELIVERSIM_COMPILE`` governs it as it does the compiled per-sample Functions
 (deliversim.tasks.compiled): ``0`` neither reads nor writes, ``cached`` (the test suite)
