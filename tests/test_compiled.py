@@ -100,7 +100,8 @@ def first_run(tmp_path_factory):
     outs = [p.communicate(timeout=900) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], [o[1][-1000:] for o in outs]
     _wait_for_builds(cache)
-    assert [_reads(o[0]) for o in outs] == [0, 0]  # nothing stored yet: both derived
+    # nothing stored at first: the first to get there derived (the other may read its entry)
+    assert min(_reads(o[0]) for o in outs) == 0
     return cache, [(*_result(o[0]), o[1]) for o in outs]
 
 
