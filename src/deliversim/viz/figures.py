@@ -55,7 +55,11 @@ SIDE_NAME = {"r": "right", "l": "left"}
 
 
 def _color(dof: str):
-    return SIDE_COLOR[dof[-1]] if dof[-2:] in ("_r", "_l") else OTHER_COLORS.get(dof, "k")
+    return SIDE_COLOR[dof[-1]] if _is_sided(dof) else OTHER_COLORS.get(dof, "k")
+
+
+def _is_sided(dof: str) -> bool:
+    return dof[-2:] in ("_r", "_l")
 
 
 def _is_translation(dof: str) -> bool:
@@ -151,9 +155,14 @@ def _series_figure(motion: Motion, groups, values: np.ndarray, trace_values, tra
         ax.set_title(name, fontsize=10, pad=14, y=1.0)
         ax.set_ylabel(unit_of(dofs))
         ensure_span(ax, MIN_SPAN[unit_of(dofs)])
-        ax.legend(fontsize=7, loc="best", ncol=2 if len(dofs) > 2 else 1, framealpha=0.8)
+        if len(dofs) > 1 and not all(_is_sided(d) for d in dofs):  # sides: one legend for the figure
+            ax.legend(fontsize=7, loc="best", ncol=2 if len(dofs) > 2 else 1, framealpha=0.8)
     for ax in axes.flat[len(groups):]:
         ax.set_visible(False)
+    if any(_is_sided(d) for _, dofs in groups for d in dofs):
+        sides = [Line2D([], [], color=SIDE_COLOR[s], lw=_line_width(f"x_{s}"), label=f"{SIDE_NAME[s]} (_{s})")
+                 for s in ("r", "l")]
+        fig.legend(handles=sides, fontsize=8, loc="upper right", ncol=2, frameon=False)
     _finish(fig, axes, spans, time_axis, _x_range(motion, spans, time_axis), title, trace_values is not None)
     return fig
 
