@@ -5,11 +5,14 @@
 VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener & Edrich's
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF),
-'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up). Each
-is solved for 80 N at 1.2 m/s from the stored seed, and again after a detour through a
-straight stance knee (capped at 20 deg, then released), and printed as the gait table of
-scripts/gait_kinematics.py with the objective and effort. Results:
-docs/findings/carrying.md, "The crouch".
+'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up), 'rockerS'
+(a heel landing rolls down to the flat foot by fraction S of the step instead of
+tasks.carry.HEEL_ROCKER_END; CarrySettings.rocker_end), 'ratesW' (the force-rate and torque-rate weights W instead
+of tasks.carry.FORCE_RATE and TORQUE_RATE). Each is solved for --weight N at --speed m/s
+(80 N at 1.2 m/s) from the stored seed, and again after a detour through a straight stance
+knee (capped at 20 deg, then released; --no-detour skips it), and printed as the gait table
+of scripts/gait_kinematics.py with the objective and effort. Results:
+docs/findings/carrying.md, "The crouch", and "The smoothing terms and the heel rocker".
 """
 
 from __future__ import annotations
@@ -29,10 +32,16 @@ from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
 
 
 def _variant(base, numerics, name: str):
-    """(skeleton, numerics, heel landing) of a variant; sets carry.HEEL_OFF as a side effect."""
-    skel, carry.HEEL_OFF, heel = base, HEEL_OFF, False
+    """(skeleton, numerics, heel landing, rocker end) of a variant; sets carry.HEEL_OFF as a
+    side effect."""
+    skel, carry.HEEL_OFF, rocker, heel = base, HEEL_OFF, carry.HEEL_ROCKER_END, False
     for change in name.split("+"):
-        if change == "passive":
+        if change.startswith("rates"):
+            w = float(change[5:])
+            numerics = dataclasses.replace(numerics, force_rate=w, torque_rate=w)
+        elif change.startswith("rocker"):
+            rocker = float(change[6:])
+        elif change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
         elif change.startswith("ankle"):
             lower = base.q_lower.copy()
@@ -45,7 +54,7 @@ def _variant(base, numerics, name: str):
         elif change != "thesis":
             raise SystemExit(f"gait_variants: unknown change {change!r}")
     carry.carry_problem.cache_clear()
-    return skel, numerics, heel
+    return skel, numerics, heel, rocker
 
 
 HEEL_OFF = carry.HEEL_OFF
@@ -55,18 +64,22 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     default = ["thesis", "passive", "ankle35", "heel0.5", "passive+ankle35+heel0.5"]
     ap.add_argument("variants", nargs="*", default=default)
+    ap.add_argument("--speed", type=float, default=1.2)
+    ap.add_argument("--weight", type=float, default=80.0)
+    ap.add_argument("--no-detour", action="store_true", help="only the start from the seed")
     args = ap.parse_args()
     base = load_skeleton()
-    settings = carry.CarrySettings()
+    settings = carry.CarrySettings(speed=args.speed, weight=args.weight)
     seed = carry.solve_carry(base, settings)
     keys = ("stance knee", "swing knee", "hip range", "ankle range", "knee rad/s", "hip rad/s", "ankle rad/s",
             "GRF peak 1", "GRF trough", "GRF peak 2")
     print(f"{'variant, start':<44}{'objective':>10}{'effort':>8}" + "".join(f"{k:>12}" for k in keys))
     print(f"{'normal walking':<62}" + "".join(f"{NORMAL[k]:>12}" for k in keys))
     for name in args.variants:
-        skel, numerics, heel = _variant(base, settings.numerics, name)
-        pb = carry.carry_problem(skel, numerics, heel)
-        for start, caps in (("seed", (carry.NO_CAP,)), ("via 20 deg knee", (np.radians(20.0), carry.NO_CAP))):
+        skel, numerics, heel, rocker = _variant(base, settings.numerics, name)
+        pb = carry.carry_problem(skel, numerics, heel, rocker)
+        starts = [("seed", (carry.NO_CAP,)), ("via 20 deg knee", (np.radians(20.0), carry.NO_CAP))]
+        for start, caps in starts[: 1 if args.no_detour else 2]:
             params, x, label = dict(seed.params), seed.result.x, f"{name}, {start}"
             for cap in caps:
                 r = pb.solve(params | {"stance_knee_cap": cap}, x)

@@ -28,6 +28,9 @@ EXE = str(Path(sys.executable).with_name("deliversim"))
         (["deliver", "--bogus"], "unrecognized"),
         (["carry", "--speed", "fast"], "invalid float"),
         (["carry", "--landing", "toe"], "invalid choice"),
+        (["carry", "--landing", "heel", "--rocker-end", "0.25"], "rocker_end"),  # not on a knot
+        (["carry", "--landing", "heel", "--rocker-end", "0.7"], "rocker_end"),  # at heel-off
+        (["carry", "--rocker-end", "0.3"], "needs landing"),
     ],
 )
 def test_bad_walking_input_is_refused(tmp_path, argv, word):

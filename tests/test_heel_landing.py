@@ -3,6 +3,8 @@ down toes up and rolls down about its heel to flat (tasks.gait: heel mode)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -45,14 +47,35 @@ def test_the_heel_rests_and_alone_carries_the_foot_while_the_foot_rolls_down(hee
     assert loaded[:, 2 * CONTACT_KEYS.index(("r", "heel")) + 1].max() > 0.5 * 9.81 * 80  # the heel takes the weight
 
 
+def loading_knee(o) -> float:
+    """The landing leg's largest knee flexion over the first 30 % of its gait cycle (deg),
+    on a dense grid (between the samples too)."""
+    s = stride(evaluate_phase(o, np.linspace(0.0, o.result.duration, 901)), o.result.duration)
+    return float(s["knee_flexion"][s["cycle_percent"] <= 30].max())
+
+
 def test_landing_on_the_heel_is_cheaper_and_less_crouched_than_flat(skeleton, flat, heel):
     """The step's objective is lower on the heel (a better optimum the flat touch-down keeps
     out of reach), and the loading knee flexes less: closer to people's 15-20 deg."""
     assert heel.result.objective < 0.9 * flat.result.objective
-
-    def loading_knee(o):
-        s = stride(evaluate_phase(o, np.linspace(0.0, o.result.duration, 901)), o.result.duration)
-        return s["knee_flexion"][s["cycle_percent"] <= 30].max()
-
     assert loading_knee(heel) < loading_knee(flat) - 8.0
     assert loading_knee(heel) < 40.0
+
+
+def test_lighter_rates_and_a_slower_roll_walk_with_a_straighter_knee(skeleton, heel):
+    """The force- and torque-rate terms price the loading itself (docs/findings/carrying.md,
+    "The smoothing terms and the heel rocker"): lighter rates and a roll-down to 0.3 of the
+    step take the loading knee from ~36 to ~26 deg at 80 N, 1.2 m/s, with a double-hump
+    vertical GRF within 1.3 body-plus-box weights, as in people."""
+    num = replace(CarrySettings().numerics, force_rate=1e-4, torque_rate=1e-4)
+    human = solve_carry(skeleton, CarrySettings(landing="heel", rocker_end=0.3, numerics=num),
+                        x0=heel.result.x)
+    assert human.result.success and human.result.max_violation <= 1e-6
+    assert loading_knee(human) < loading_knee(heel) - 6.0
+    assert loading_knee(human) < 28.0
+    s = stride(evaluate_phase(human, np.linspace(0.0, human.result.duration, 901)), human.result.duration)
+    vgrf = s["vgrf"][s["cycle_percent"] <= 60]
+    assert vgrf.max() < 1.3
+    early, late = vgrf[: len(vgrf) // 2], vgrf[len(vgrf) // 2 :]
+    trough = vgrf[np.argmax(early): len(early) + np.argmax(late)].min()
+    assert trough < 0.85 * min(early.max(), late.max())  # two humps, a trough between

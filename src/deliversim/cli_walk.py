@@ -52,7 +52,7 @@ def _run(args, kind: str) -> int:
     return validation_exit(out, args.validate)
 
 
-CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -90,6 +90,15 @@ def add_walk_parsers(sub, add_outputs) -> None:
         choices=LANDINGS,
         default="flat",
         help="touch-down: flat, as in the thesis (default), or on the heel with the toes up, rolling down to flat",
+        **store,
+    )
+    c.add_argument(
+        "--rocker-end",
+        type=float,
+        default=0.2,
+        metavar="S",
+        help="with --landing heel: the fraction of the step by which the foot is flat (a multiple of 0.1, "
+        "default 0.2; 0.3 with [numerics] force_rate = torque_rate = 1e-4 is the most human step found)",
         **store,
     )
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")

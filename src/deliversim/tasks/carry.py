@@ -129,14 +129,17 @@ class CarrySettings:
     """One carrying step: speed (m/s), step length (m; None = default_step_length for legs
     of leg_length, the body's hip height), box weight (N), discomfort = c_j, the weight of
     the legs' joint discomfort (0: effort only), landing: 'flat' (the thesis's flat
-    touch-down) or 'heel' (on the heel, toes up, rolling down to flat: carry_problem), join:
-    'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins)."""
+    touch-down) or 'heel' (on the heel, toes up, rolling down to flat: carry_problem),
+    rocker_end: the fraction of the step by which a heel landing is flat (on a knot,
+    0.1-0.6; 0.3 with lighter rates walks closest to people: docs/findings/carrying.md),
+    join: 'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins)."""
 
     speed: float = 1.2
     weight: float = 80.0
     step_length: float | None = None
     discomfort: float = C_DISCOMFORT_CARRY
     landing: str = "flat"
+    rocker_end: float = HEEL_ROCKER_END
     join: str = "heel_strike"
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
@@ -156,6 +159,13 @@ class CarrySettings:
         _check_range("discomfort weight", self.discomfort, 0.0, 10.0, "")
         if self.landing not in LANDINGS:
             raise UsageError(f"landing = {self.landing!r} is not one of {', '.join(LANDINGS)}")
+        knots = self.numerics.n_ctrl - 3
+        on_knot = abs(self.rocker_end * knots - round(self.rocker_end * knots)) < 1e-9
+        if not (0.0 < self.rocker_end < HEEL_OFF and on_knot):
+            raise UsageError(f"rocker_end = {self.rocker_end:g} must be a multiple of 1/{knots} between 0 and "
+                             f"{HEEL_OFF:g} (exclusive): the heel roll ends on a knot, before heel-off")
+        if self.rocker_end != HEEL_ROCKER_END and self.landing != "heel":
+            raise UsageError("rocker_end needs landing = 'heel' (a flat landing has no heel roll)")
         if self.join not in JOINS:
             raise UsageError(f"join = {self.join!r} is not one of {', '.join(JOINS)}")
         if self.join == "mid_stance" and self.landing != "heel":
@@ -211,17 +221,19 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
     pb.constrain("box_offset_z", rel[:, 1] - h, -BOX_BAND, BOX_BAND)
 
 
-def carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool = False) -> CompiledPhase:
-    """The compiled step (_carry_problem), built once per skeleton, numerics and landing
-    however the landing is passed (lru_cache alone keys f(s, n) and f(s, n, False) apart:
-    docs/findings/performance.md)."""
-    return _carry_problem(skel, numerics, bool(heel_landing))
+def carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool = False,
+                  rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
+    """The compiled step (_carry_problem), built once per skeleton, numerics, landing and
+    rocker however they are passed (lru_cache alone keys f(s, n) and f(s, n, False) apart:
+    docs/findings/performance.md); rocker_end only matters for a heel landing."""
+    return _carry_problem(skel, numerics, bool(heel_landing), float(rocker_end) if heel_landing else HEEL_ROCKER_END)
 
 
 @lru_cache(maxsize=4)
-def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool) -> CompiledPhase:
+def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocker_end: float) -> CompiledPhase:
     """The compiled step; heel_landing: the landing foot touches down on its heel, toes up,
-    and rolls down about it until HEEL_ROCKER_END (else flat, as in the thesis). Parameters:
+    and rolls down about it until rocker_end (fraction of the step, on a knot; else flat, as
+    in the thesis). Parameters:
     duration, box_mass, ankle_y (unused), step_length, discomfort_weight (c_j),
     stance_knee_cap (rad: bound on the right knee's flexion while its foot is down; NO_CAP
     except in the first solve of a cold start)."""
@@ -229,7 +241,7 @@ def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool) -> Co
     L = pb.param("step_length")
     c_j = pb.param("discomfort_weight")
     if heel_landing:
-        stance = [(0.0, HEEL_ROCKER_END, "heel"), (HEEL_ROCKER_END, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
+        stance = [(0.0, rocker_end, "heel"), (rocker_end, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
     else:
         stance = [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
     right = apply_schedule(pb, "r", stance, 0.0)
@@ -311,7 +323,7 @@ def solve_carry(
         # No stored seeds for this structure: start from the flat-footed step of the same
         # inputs (same variables; seeded), whose landing then rolls onto the heel.
         x0 = solve_carry(skel, replace(settings, landing="flat"), exclude_seeds=exclude_seeds).extra["x"]
-    pb = carry_problem(skel, settings.numerics, settings.landing == "heel")
+    pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)
     L = settings.length
     params = {
         "duration": settings.duration,
