@@ -68,8 +68,7 @@ def test_lighter_rates_and_a_slower_roll_walk_with_a_straighter_knee(skeleton, h
     step take the loading knee from ~36 to ~26 deg at 80 N, 1.2 m/s, with a double-hump
     vertical GRF within 1.3 body-plus-box weights, as in people."""
     num = replace(CarrySettings().numerics, force_rate=1e-4, torque_rate=1e-4)
-    human = solve_carry(skeleton, CarrySettings(landing="heel", rocker_end=0.3, numerics=num),
-                        x0=heel.result.x)
+    human = solve_carry(skeleton, CarrySettings(landing="heel", rocker_end=0.3, numerics=num))
     assert human.result.success and human.result.max_violation <= 1e-6
     assert loading_knee(human) < loading_knee(heel) - 6.0
     assert loading_knee(human) < 28.0

@@ -322,7 +322,8 @@ def solve_carry(
     if settings.landing == "heel" and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
         # inputs (same variables; seeded), whose landing then rolls onto the heel.
-        x0 = solve_carry(skel, replace(settings, landing="flat"), exclude_seeds=exclude_seeds).extra["x"]
+        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END)
+        x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
     pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)
     L = settings.length
     params = {
