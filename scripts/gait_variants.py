@@ -5,6 +5,7 @@
 VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener & Edrich's
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF),
+'fv' (the effort against the force-velocity strength, Numerics.force_velocity),
 'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up), 'rockerS'
 (a heel landing rolls down to the flat foot by fraction S of the step instead of
 tasks.carry.HEEL_ROCKER_END; CarrySettings.rocker_end), 'ratesW' (the force-rate and torque-rate weights W instead
@@ -43,6 +44,8 @@ def _variant(base, numerics, name: str):
             rocker = float(change[6:])
         elif change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
+        elif change == "fv":
+            numerics = dataclasses.replace(numerics, force_velocity=True)
         elif change.startswith("ankle"):
             lower = base.q_lower.copy()
             lower[[8, 12]] = -np.radians(float(change[5:]))

@@ -41,6 +41,7 @@ import numpy as np
 
 from deliversim.dynamics.functions import CONTACT_KEYS, N_CONTACT, dynamics_functions
 from deliversim.dynamics.passive import passive_torques
+from deliversim.dynamics.strength import velocity_factor
 from deliversim.model.anthropometry import REFERENCE_STATURE
 from deliversim.model.skeleton import ACTUATED_DOFS, DOF_NAMES, N_DOF, Skeleton
 from deliversim.motion.bspline import basis
@@ -404,7 +405,10 @@ class PhaseProblem:
         self.set_force_bounds(np.ones((lay.n_samples, N_CONTACT), dtype=bool))
         # Objective: eq 4.1, normalised dynamic effort of the actuated joints, plus a small
         # regularisation of the contact forces that removes their flat split directions.
-        eff = ca.sum2((self.tau_active[:, act] / rng_S) ** 2)
+        eff_j = (self.tau_active[:, act] / rng_S) ** 2
+        if self.num.force_velocity:
+            eff_j = eff_j / velocity_factor(self.qd[:, act], self.tau_active[:, act], xp=ca) ** 2
+        eff = ca.sum2(eff_j)
         self.effort = self.trapezoid(eff)
         self.add_objective(self.effort)
         self.add_objective(self.num.force_regularisation * self.trapezoid(ca.sum2(self.F_scaled**2)))

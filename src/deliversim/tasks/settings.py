@@ -78,6 +78,10 @@ class Numerics:
     # moment minus the passive one, what the muscles supply. Off: the thesis's formulation
     # (docs/findings/carrying.md: the step stays crouched with them).
     passive_moments: bool = False
+    # The effort prices each active torque against the strength at the joint's speed (the
+    # muscles' force-velocity relation, deliversim.dynamics.strength): fast concentric motion
+    # costs more. Off: the thesis's isometric normalisation.
+    force_velocity: bool = False
     # Weight of int (pelvis pitch acceleration / PELVIS_ACCELERATION_SCALE)^2 dt: people
     # hold the pelvis within a few degrees of tilt while walking, and without the term the
     # walking optimum rocks it from knot to knot (docs/findings/smooth_walking.md). 0: the
