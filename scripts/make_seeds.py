@@ -15,7 +15,8 @@ problem's structure (tests/test_seeds.py says when). --polish only re-solves the
 seeds that a re-solve still moves (a flat optimum) and stores where that ends. --resample
 KIND, after a change of a phase's number of samples only: each stored seed of KIND (e.g.
 transition_start) resampled to the current grid (the same splines, the forces
-interpolated), solved there and stored.
+interpolated), solved there and stored. --heel only solves the heel-landing deliveries
+(HEEL_DELIVERIES) and stores their transitions.
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ BRISK_WEIGHTS = (80.0, 100.0, 120.0)  # N, at 1.4 m/s
 DELIVERIES = [(f"{w:g}N_{v:.1f}", DeliverySettings(weight=w, speed=v)) for v in GRID_SPEEDS[:4] for w in GRID_WEIGHTS]
 DELIVERIES += [("80N_1.35", DeliverySettings(speed=1.35))]
 DELIVERIES += [(f"{w:g}N_1.4", DeliverySettings(weight=w, speed=1.4)) for w in BRISK_WEIGHTS]
+# Deliveries on heel landings (`deliver --landing heel`): only their transitions are stored
+# (the heel-landing start and the stop from the flat foot; the step and the unload solve from
+# the flat ones' seeds in seconds).
+HEEL_DELIVERIES = [("80N_1.2", DeliverySettings(landing="heel"))]
 
 
 POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations (tests/test_seeds.py: 10)
@@ -133,6 +138,8 @@ def _problems(skel, numerics: dict | None = None) -> dict:
         "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
         "transition_start": lambda: transition_problem(skel, num(transition_numerics("start")), "start"),
         "transition_stop": lambda: transition_problem(skel, num(transition_numerics("stop")), "stop"),
+        "transition_start_heel": lambda: transition_problem(skel, num(transition_numerics("start_heel")), "start_heel"),
+        "transition_stop_flat": lambda: transition_problem(skel, num(transition_numerics("stop_flat")), "stop_flat"),
     }
 
 
@@ -209,6 +216,7 @@ def main() -> None:
     ap.add_argument("--deliveries", metavar="CASES",
                     help="only re-solve these deliveries of the grid (comma-separated, e.g. 80N_1.2) from the "
                          "stored seeds and store their phases (after --resample: the chain made consistent)")
+    ap.add_argument("--heel", action="store_true", help="only the heel-landing deliveries (HEEL_DELIVERIES)")
     ap.add_argument("--part", default="1/1", metavar="I/N",
                     help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
@@ -221,6 +229,9 @@ def main() -> None:
         return
     if args.polish:
         repolish(skel)
+        return
+    if args.heel:
+        solve_deliveries(skel, HEEL_DELIVERIES, ("transition_1", "transition_2"))
         return
     if args.deliveries:
         wanted = args.deliveries.split(",")
@@ -241,11 +252,12 @@ def main() -> None:
     for case, weight, speed in CARRY_CASES:
         store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
     solve_deliveries(skel, DELIVERIES)
+    solve_deliveries(skel, HEEL_DELIVERIES, ("transition_1", "transition_2"))
     print(f"done in {time.perf_counter() - t0:.0f} s")
 
 
-def solve_deliveries(skel, deliveries) -> None:
-    """Solve each (case, DeliverySettings) from the stored seeds and store its phases."""
+def solve_deliveries(skel, deliveries, phases=("transition_1", "carry", "transition_2", "unload")) -> None:
+    """Solve each (case, DeliverySettings) from the stored seeds and store these phases."""
     carried = {case for case, _, _ in CARRY_CASES}
     for case, settings in deliveries:
         try:
@@ -253,10 +265,10 @@ def solve_deliveries(skel, deliveries) -> None:
         except SolveFailedError as e:  # reported, not stored; the grid has a hole there
             print(f"  delivery {case}: {e}")
             continue
-        for name in ("transition_1", "carry", "transition_2", "unload"):
+        for name in phases:
             if name != "carry" or case not in carried:
                 store(out.phases[name], case)
-        if settings.speed == GRID_SPEEDS[0] and settings.weight != LiftSettings().weight:
+        if settings.speed == GRID_SPEEDS[0] and settings.weight != LiftSettings().weight and "carry" in phases:
             store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
 
 

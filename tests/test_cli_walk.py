@@ -31,6 +31,7 @@ EXE = str(Path(sys.executable).with_name("deliversim"))
         (["carry", "--landing", "heel", "--rocker-end", "0.25"], "rocker_end"),  # not on a knot
         (["carry", "--landing", "heel", "--rocker-end", "0.7"], "rocker_end"),  # at heel-off
         (["carry", "--rocker-end", "0.3"], "needs landing"),
+        (["deliver", "--landing", "toe"], "invalid choice"),
     ],
 )
 def test_bad_walking_input_is_refused(tmp_path, argv, word):
@@ -52,6 +53,8 @@ def test_bad_walking_input_is_refused(tmp_path, argv, word):
         ("carry", "[numerics]\nn_ctrl = 'many'\n", "n_ctrl"),
         ("carry", "[carry]\nlanding = 'toe'\n", "landing"),
         ("carry", "[numerics]\npassive_moments = 'yes'\n", "passive_moments"),
+        ("carry", "[numerics]\nforce_velocity = 'yes'\n", "force_velocity"),
+        ("deliver", "[deliver]\nlanding = 'toe'\n", "landing"),
         ("deliver", "[deliver]\nsteps = 0\n", "steps"),
         ("deliver", "[deliver]\nspeed = 'fast'\n", "speed"),
         ("deliver", "[lift]\nd1 = 0.5\n", "unknown table"),

@@ -12,7 +12,8 @@ from deliversim.tasks.lift import lift_problem, solve_lift
 from deliversim.tasks.settings import LiftSettings, Numerics
 from deliversim.tasks.transition import transition_numerics, transition_problem
 
-KINDS = ("lift", "lift_from_state", "carry", "transition_start", "transition_stop")
+KINDS = ("lift", "lift_from_state", "carry", "transition_start", "transition_stop", "transition_start_heel",
+         "transition_stop_flat")
 
 
 def _problem(skel, kind):
@@ -22,6 +23,8 @@ def _problem(skel, kind):
         "carry": lambda: carry_problem(skel, CarrySettings().numerics),
         "transition_start": lambda: transition_problem(skel, transition_numerics("start"), "start"),
         "transition_stop": lambda: transition_problem(skel, transition_numerics("stop"), "stop"),
+        "transition_start_heel": lambda: transition_problem(skel, transition_numerics("start_heel"), "start_heel"),
+        "transition_stop_flat": lambda: transition_problem(skel, transition_numerics("stop_flat"), "stop_flat"),
     }[kind]()
 
 

@@ -67,6 +67,7 @@ DELIVER_KEYS = (
     "d3",
     "h3",
     "unload_duration",
+    "landing",
 )
 
 
@@ -129,6 +130,14 @@ def add_walk_parsers(sub, add_outputs) -> None:
     )
     _walk_options(d, store, brisk)
     d.add_argument("--steps", type=int, default=2, help="carrying steps (default 2)", **store)
+    d.add_argument(
+        "--landing",
+        choices=LANDINGS,
+        default="flat",
+        help="the carrying steps' touch-down: flat, as in the thesis (default), or on the heel, rolling down "
+        "to flat (the stop then starts from the flat foot; no stored seeds yet: about 2 minutes of solving)",
+        **store,
+    )
     d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver], [body]; options win")
     add_body_options(d)
     add_outputs(d, "runs/deliver")

@@ -379,6 +379,7 @@ def solve_carry(
         "box_angle_rad": float(r.x[pb.layout.slices()["extra"]][2]),
         "step_length_m": L,
         "speed_m_s": settings.speed,
+        "landing": settings.landing,
         "x": r.x,
     }
     return out

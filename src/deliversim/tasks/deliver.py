@@ -22,11 +22,13 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.mjcf import BOX_SIZE
 from deliversim.model.skeleton import DOF_NAMES, Skeleton
+from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks import progress, threads, workers
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
+    HEEL_ROCKER_END,
     THESIS_LEG_LENGTH,
     TOE_OFF,
     CarrySettings,
@@ -40,7 +42,7 @@ from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import CompiledPhase, SolveResult
 from deliversim.tasks.refine import ROOT_RESIDUAL_STEPS, coarse_first, coarse_numerics, through_balance
-from deliversim.tasks.seeds import solve_from_seed_or_guess, with_first_solve
+from deliversim.tasks.seeds import nearest, solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import LiftSettings
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
@@ -57,6 +59,9 @@ RELAXED = (f"the root residual relaxed to {' and '.join(f'{r:g}' for r in ROOT_R
            "and the box-below-chin rows released")
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
+# s, the stop's kinematic guess: from the flat foot 0.8 s ended on a better optimum than
+# 0.55 (objective 0.379 against 0.407; docs/findings/carrying.md, "The delivery on heel landings").
+STOP_GUESS_DURATION = {"stop": 1.0, "stop_flat": 0.8}
 MAX_STEPS = 20
 
 
@@ -80,13 +85,33 @@ class DeliverySettings:
     d3: float = 0.5
     h3: float = 0.3
     unload_duration: float = 1.0
+    landing: str = "flat"  # the carrying step's touch-down (CarrySettings.landing); 'heel': see stop_kind
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
+
+    @property
+    def start_kind(self) -> str:
+        """The start transition: into a heel-landing step its first step lands on the heel too."""
+        return "start_heel" if self.landing == "heel" else "start"
+
+    @property
+    def stop_kind(self) -> str:
+        """The stop transition: from heel strike ('stop', after a flat landing) or, after a
+        heel landing, from where its roll-down ends ('stop_flat', at s = HEEL_ROCKER_END of
+        a step: the stop cannot follow the heel's arc from touch-down;
+        docs/findings/carrying.md, "Landing on the heel")."""
+        return "stop_flat" if self.landing == "heel" else "stop"
+
+    @property
+    def stop_from(self) -> float:
+        """Where in a carrying step (fraction) the stop transition starts."""
+        return HEEL_ROCKER_END if self.landing == "heel" else 0.0
 
     def lift(self) -> LiftSettings:
         return LiftSettings(self.d1, self.h1, self.d2, self.h2, self.weight, self.lift_duration)
 
     def carry(self) -> CarrySettings:
-        return CarrySettings(self.speed, self.weight, self.step_length, self.discomfort, leg_length=self.leg_length)
+        return CarrySettings(self.speed, self.weight, self.step_length, self.discomfort, leg_length=self.leg_length,
+                             landing=self.landing)
 
     def unload(self) -> LiftSettings:
         return LiftSettings(self.d2, self.h2, self.d3, self.h3, self.weight, self.unload_duration)
@@ -161,9 +186,9 @@ def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
     workers of solve_delivery only solve (deliversim.tasks.workers); returns them."""
     problems = [
         lift_problem(skel, settings.lift().numerics, False),
-        carry_problem(skel, settings.carry().numerics),
-        transition_problem(skel, transition_numerics("start"), "start"),
-        transition_problem(skel, transition_numerics("stop"), "stop"),
+        carry_problem(skel, settings.carry().numerics, settings.landing == "heel"),
+        transition_problem(skel, transition_numerics(settings.start_kind), settings.start_kind),
+        transition_problem(skel, transition_numerics(settings.stop_kind), settings.stop_kind),
         lift_problem(skel, settings.unload().numerics, True),
     ]
     for pb in problems:
@@ -201,10 +226,15 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     out.phases["carry"] = carry
     out.phases["transition_2"] = t2
     out.phases["unload"] = unload
-    parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]
     odd = settings.steps % 2 == 1
     out.parts = [(lift, 0.0, False, "lift"), (t1, shift1, False, "transition_1")]
     out.parts += [(carry, shift1 + k * L, k % 2 == 1, "carry") for k in range(settings.steps)]
+    if settings.stop_from > 0.0:
+        # The next step up to where the stop starts (its foot flat after the heel roll).
+        upto = carry.motion.time <= settings.stop_from * carry.result.duration + 1e-9
+        steps.append(shift_motion(_rows(carry.motion, upto), shift2, odd, "carry"))
+        out.parts.append((carry, shift2, odd, "carry", settings.stop_from))
+    parts = [lift.motion, t1.motion, *steps, t2.motion, unload.motion]
     out.parts += [(t2, shift2, odd, "transition_2"), (unload, shift2 + feet_y, False, "unload")]
     out.boundaries = boundary_mismatch(parts)
     out.motion = concatenate(parts)
@@ -214,6 +244,19 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
 def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray]:
     """(u, du/dt) (14,) each of the carrying step at its start (right heel strike)."""
     return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
+
+
+def _carry_state_at(carry: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(u, du/dt) (14,) each of the carrying step at fraction s of it."""
+    C = carry.problem.layout.unpack(carry.extra["x"])["C"]
+    N0, N1, _ = basis(carry.problem.layout.n_ctrl, np.array([s]))
+    return (N0 @ C)[0], (N1 @ C)[0] / carry.result.duration
+
+
+def _rows(m: Motion, keep: np.ndarray) -> Motion:
+    """The rows `keep` (bool mask) of motion m."""
+    cols = {k: getattr(m, k)[keep] for k in ("time", "q", "qd", "qdd", "tau", "f_contact", "box_mass", "phase")}
+    return Motion(m.skeleton, **cols, info=m.info)
 
 
 def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> float:
@@ -252,7 +295,8 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
     L = carry.extra["step_length_m"]
-    tpb = transition_problem(skel, transition_numerics("start"), "start")
+    kind = settings.start_kind
+    tpb = transition_problem(skel, transition_numerics(kind), kind)
     params = start_params(skel, settings, lift, carry)
     first_solves = []
 
@@ -265,19 +309,30 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
         first_solves.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
-    coarse = coarse_numerics(transition_numerics("start"))
+    coarse = coarse_numerics(transition_numerics(kind))
 
     def build_coarse():
-        return transition_problem(skel, coarse, "start")
+        return transition_problem(skel, coarse, kind)
 
     guess = coarse_first(tpb, build_coarse, params, balanced, first_solves)
-    t1, x = _solve_transition(skel, "start", params, guess, "transition_1")
+    if kind == "start_heel":
+        guess = _flat_start_primal(skel, params, guess)
+    t1, x = _solve_transition(skel, kind, params, guess, "transition_1")
     if first_solves:
         n = min(coarse.n_samples, tpb.layout.n_samples)
         t1.result = with_first_solve(t1.result, first_solves, f"{RELAXED}, on {n} samples")
     first = first_step(tpb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
     return t1, _carry_frame_shift(skel, carry, first)
+
+
+def _flat_start_primal(skel, params: dict, otherwise):
+    """A guess() for the heel-landing start: the primal point of the nearest stored flat
+    start (the same layout; from the kinematic guess it ended infeasible, from the flat
+    seed's multipliers on a poor optimum: docs/findings/carrying.md), else otherwise()."""
+    flat = transition_problem(skel, transition_numerics("start"), "start")
+    seed = nearest("transition_start", flat, params)
+    return (lambda: seed.x.copy()) if seed is not None else otherwise
 
 
 def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome, float]:  # noqa: E501
@@ -288,12 +343,14 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     solved in the carrying step's frame (so its inputs, and its seed, do not depend on N).
     The unload starts standing, feet together, solved with the feet at y = 0 and shifted."""
     L3 = skel.lengths["foot"]
-    uc0, duc0 = _carry_start(carry, settings)
-    spb = transition_problem(skel, transition_numerics("stop"), "stop")
+    kind = settings.stop_kind
+    uc0, duc0 = _carry_state_at(carry, settings.stop_from)
+    spb = transition_problem(skel, transition_numerics(kind), kind)
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
-    feet2 = {"r": (None, None), "l": (TOE_OFF, 1.0)}
+    feet2 = {"r": (None, None), "l": (0.0 if kind == "stop_flat" else TOE_OFF, 1.0)}
     box_mass = settings.weight / skel.gravity
-    ceiling = box_ceiling(carry.motion, 0)
+    row = int(np.argmin(np.abs(carry.motion.time - settings.stop_from * carry.result.duration)))
+    ceiling = box_ceiling(carry.motion, row)
     params = {
         "box_mass": box_mass,
         "ankle_y": [0.0, 0.0],
@@ -301,10 +358,10 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         "du0": duc0,
         "box_ceiling": ceiling,
     }
-    coarse = coarse_numerics(transition_numerics("stop"))
+    coarse = coarse_numerics(transition_numerics(kind))
 
     def build_coarse():
-        return transition_problem(skel, coarse, "stop")
+        return transition_problem(skel, coarse, kind)
 
     first = []
 
@@ -312,12 +369,13 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         """The kinematic guess solved on p through the balance continuation with the
         box-below-chin rows released, whose primal and dual point starts the full solve (ten
         times fewer iterations: docs/findings/performance.md), or the guess if that failed."""
-        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), 1.0, velocities=(duc0, np.zeros(14)))
+        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), STOP_GUESS_DURATION[kind],
+                              velocities=(duc0, np.zeros(14)))
         h = through_balance(p, params, x_kin, ubg=released_chin(p))
         first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
-    t2, _ = _solve_transition(skel, "stop", params, coarse_first(spb, build_coarse, params, kinematic, first),
+    t2, _ = _solve_transition(skel, kind, params, coarse_first(spb, build_coarse, params, kinematic, first),
                               "transition_2")
     if first:
         n = min(coarse.n_samples, spb.layout.n_samples)

@@ -28,14 +28,21 @@ def uniform_times(duration: float, rate: float = OUTPUT_RATE) -> np.ndarray:
     return t if abs(t[-1] - duration) < 1e-9 else np.append(t, duration)
 
 
+def part_duration(part: tuple) -> float:
+    """How long (s) a part of dense_sequence plays: its phase's duration, times its `until`."""
+    return part[0].result.duration * (part[4] if len(part) > 4 else 1.0)
+
+
 def dense_sequence(parts: list[tuple], rate: float = OUTPUT_RATE) -> Motion:
     """Solved phases played one after the other on one uniform grid of `rate` Hz from t = 0
-    (its last row at the end). parts: (PhaseOutcome, y shift (m), mirrored, phase name)."""
-    starts = np.concatenate([[0.0], np.cumsum([o.result.duration for o, _, _, _ in parts])])
+    (its last row at the end). parts: (PhaseOutcome, y shift (m), mirrored, phase name) or
+    (..., until): the phase played from its start to the fraction `until` of its duration
+    (a carrying step cut where the stop transition starts)."""
+    starts = np.concatenate([[0.0], np.cumsum([part_duration(p) for p in parts])])
     t = uniform_times(starts[-1], rate)
     which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(parts) - 1)
     pieces = []
-    for k, (o, dy, mirror, name) in enumerate(parts):
+    for k, (o, dy, mirror, name, *_) in enumerate(parts):
         local = t[which == k] - starts[k]
         if len(local):
             pieces.append(shift_motion(evaluate_phase(o, local, name), dy, mirror, name, starts[k]))

@@ -12,7 +12,9 @@ carrying step's initial state (positions and velocities).
 
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
 the right foot stays flat; the left pushes off on its ball [0, 0.2], swings and lands
-beside the right one at s = 1, where the body is at rest holding the box.
+beside the right one at s = 1, where the body is at rest holding the box. 'stop_flat' is
+the stop after a heel landing, from where the right foot's roll-down has ended (the left
+already in the air): the left swings from s = 0 and lands beside the right one at s = 1.
 
 Why two steps, a free first step and the ceiling, and the start's known limits (torque
 jumps at the last sample, the elbow and hips at their limits from 1.3 m/s):
@@ -59,6 +61,7 @@ FIRST_STEP_BOUNDS = (0.6, 1.0)
 # (or the start's, if higher: box_ceiling); without it the box swings overhead above 1.3 m/s.
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
 AMD = 0  # MUMPS's AMD ordering (Numerics.seeded_mumps_pivot_order)
+START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's roll-down
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 
 
@@ -71,7 +74,7 @@ def transition_numerics(kind: str) -> Numerics:
     # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
     num = replace(carry_numerics(), max_iter=1500, seeded_mumps_pivot_order=AMD)
-    return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind == "start" else num
+    return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
 
 @lru_cache(maxsize=4)
@@ -81,7 +84,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     carrying step's first state, placed as if the first step had no length: the solution
     puts it first_step(x) further ahead) and step_length (m); last box_ceiling (m, the
     hand's highest height above the pelvis point: box_ceiling())."""
-    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind == "start" else 3)
+    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind.startswith("start") else 3)
     sl = pb.layout.slices()["T"]
     pb.lbx[sl], pb.ubx[sl] = DURATION_BOUNDS
     u0p, du0p = pb.param("u0", 14), pb.param("du0", 14)
@@ -91,7 +94,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     def rows(which):
         return [end_entries(n, j, which) for j in range(14)]
 
-    if kind == "start":
+    if kind in ("start", "start_heel"):
         u1p, du1p = pb.param("u1", 14), pb.param("du1", 14)
         first_step = pb.extra[3] * pb.param("step_length")  # m
         k = first_step_index(pb)
@@ -101,9 +104,12 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         u1p = u1p + first_step * ahead
         lift, land, heel_off = START_LEFT
         first = apply_schedule(pb, "l", [(0.0, lift, "flat")], u0p[10])
-        second = apply_schedule(
-            pb, "l", [(lift, land, "swing"), (land, heel_off, "flat"), (heel_off, 1.0, "pivot")], u1p[10]
-        )
+        # Into a heel-landing step the first step lands on its heel as well and rolls down
+        # over START_HEEL_ROLL (flat-footed, the start found only a poor optimum there).
+        stance = [(land, heel_off, "flat")]
+        if kind == "start_heel":
+            stance = [(land, land + START_HEEL_ROLL, "heel"), (land + START_HEEL_ROLL, heel_off, "flat")]
+        second = apply_schedule(pb, "l", [(lift, land, "swing"), *stance, (heel_off, 1.0, "pivot")], u1p[10])
         left = first | second
         right = apply_schedule(
             pb,
@@ -113,15 +119,17 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         )
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
-    elif kind == "stop":
+    elif kind in ("stop", "stop_flat"):
         right = apply_schedule(pb, "r", [(0.0, 1.0, "flat")], u0p[6])
-        left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], u0p[10])
+        # 'stop_flat' starts where a heel landing's roll-down has ended: the left already swings.
+        pushing = [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")]
+        left = apply_schedule(pb, "l", [(0.0, 1.0, "swing")] if kind == "stop_flat" else pushing, u0p[10])
         for name in ("ball_z_l", "foot_pitch_l", "toe_pitch_l"):
             fix_ctrl(pb, pb.coords.names.index(name), [n - 1], 0.0)
         pb.equal("feet_together", u1[10] - u0p[6])
         boundary_equal(pb, "end_at_rest", d1, rows("d1"))
     else:
-        raise ValueError(f"unknown transition kind {kind!r}; allowed: 'start', 'stop'")
+        raise ValueError(f"unknown transition kind {kind!r}; allowed: 'start', 'start_heel', 'stop', 'stop_flat'")
     # Start state last: the schedules above have fixed some of its entries already.
     boundary_equal(pb, "start_state_q", u0 - u0p, rows("q0"))
     boundary_equal(pb, "start_state_qd", d0 - pb.T * du0p, rows("d0"))
