@@ -155,3 +155,21 @@ def test_a_phase_that_is_not_a_lift_gets_no_niosh(lift):
     e = ergonomic_summary(walk)
     assert e["niosh"] == [] and e["headline"]["lifting_index"] is None
     assert list(e["phases"]) == ["carry"]
+
+
+def test_a_phase_peak_is_its_own_not_the_previous_phase_at_the_shared_instant(lift):
+    """The unload's segment starts at the lift's last sample (the shared instant: integrals
+    and durations run from there), but a torque there is the lift's: a spike put on that
+    sample shows in the lift's peaks and not in the unload's."""
+    spiked = Motion(lift.skeleton, lift.time, lift.q, lift.qd, lift.qdd, lift.tau.copy(), lift.f_contact,
+                    lift.box_mass, lift.phase)
+    spiked.tau[-1, SPINE] = -480.0
+    e = ergonomic_summary(concatenate([spiked, reversed_phase(lift, "unload")]))
+    lift_spine, unload_spine = e["phases"]["lift"]["spine"], e["phases"]["unload"]["spine"]
+    assert lift_spine["peak_abs_Nm"] == pytest.approx(480.0)
+    assert unload_spine["peak_abs_Nm"] == pytest.approx(np.abs(lift.tau[:, SPINE]).max(), rel=1e-12)
+    assert e["phases"]["lift"]["joints"]["spine"]["peak_share"] == pytest.approx(480.0 / 500.0)
+    assert e["phases"]["unload"]["joints"]["spine"]["peak_share"] < 480.0 / 500.0
+    # The interval from the shared instant still counts in the unload's integral.
+    seg = segments(concatenate([spiked, reversed_phase(lift, "unload")]))[1]
+    assert seg.first == seg.own - 1

@@ -14,7 +14,8 @@ for the whole motion and per phase.
 Phases: consecutive samples with the same ``Motion.phase`` label form a segment. A segment
 after the first starts at the previous segment's last sample (the phases of a stitched
 delivery share that instant), so its time intervals, integrals and end points are its own
-and the per-phase integrals add up to the whole. For every lifting phase ('lift',
+and the per-phase integrals add up to the whole; its peaks are over its own samples (the
+shared one carries the previous phase's torques). For every lifting phase ('lift',
 'unload' or a name starting with them) the NIOSH lifting equation is evaluated from the
 motion itself: origin and destination are the hand (box) positions at the phase's first
 and last instants, H measured from the midpoint between the ankles, V above the floor.
@@ -42,11 +43,13 @@ SPINE_NOTE = ("Spine moment: the torque of the pelvis-trunk (spine) joint, the m
 
 @dataclass(frozen=True)
 class Segment:
-    """One phase of a motion: name, samples first..last inclusive (indices into the Motion)."""
+    """One phase of a motion: name, samples first..last inclusive (indices into the Motion);
+    own: its first sample labelled with its name (first + 1 after the shared instant)."""
 
     name: str
     first: int
     last: int
+    own: int | None = None
 
 
 def segments(motion: Motion) -> list[Segment]:
@@ -58,7 +61,7 @@ def segments(motion: Motion) -> list[Segment]:
     for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
         name = str(labels[a])
         seen[name] = seen.get(name, 0) + 1
-        out.append(Segment(name if seen[name] == 1 else f"{name}#{seen[name]}", a if k == 0 else a - 1, b))
+        out.append(Segment(name if seen[name] == 1 else f"{name}#{seen[name]}", a if k == 0 else a - 1, b, a))
     return out
 
 
@@ -80,8 +83,10 @@ def _interval_weights(t: np.ndarray) -> np.ndarray:
     return w
 
 
-def joint_stats(motion: Motion, first: int = 0, last: int | None = None) -> dict[str, dict]:
-    """Peak and RMS torque per actuated joint over samples first..last (inclusive).
+def joint_stats(motion: Motion, first: int = 0, last: int | None = None, own: int | None = None) -> dict[str, dict]:
+    """Peak and RMS torque per actuated joint over samples first..last (inclusive); the
+    peaks over own..last only (own: the phase's own first sample; the shared instant before
+    it carries the previous phase's torques, a join's jump is not this phase's peak).
 
     Returns {dof: {peak_Nm (signed value at the peak), peak_share, time_of_peak_s, rms_Nm,
     rms_share, limit_lower_Nm, limit_upper_Nm}}.
@@ -92,16 +97,17 @@ def joint_stats(motion: Motion, first: int = 0, last: int | None = None) -> dict
     w = _interval_weights(t)
     T = float(t[-1] - t[0])
     skel = motion.skeleton
+    k0 = 0 if own is None else min(own - first, len(t) - 1)
     out = {}
     for j in ACTUATED_DOFS:
-        k = int(np.argmax(np.abs(tau[:, j])))
+        k = k0 + int(np.argmax(np.abs(tau[k0:, j])))
 
         def rms(x):
             return float(np.sqrt(np.sum(w * x**2) / T)) if T > 0 else float(np.abs(x[0]))
 
         out[DOF_NAMES[j]] = {
             "peak_Nm": float(tau[k, j]),
-            "peak_share": float(np.max(share[:, j])),
+            "peak_share": float(np.max(share[k0:, j])),
             "time_of_peak_s": float(t[k]),
             "rms_Nm": rms(tau[:, j]),
             "rms_share": rms(share[:, j]),
@@ -111,13 +117,14 @@ def joint_stats(motion: Motion, first: int = 0, last: int | None = None) -> dict
     return out
 
 
-def spine_stats(motion: Motion, first: int = 0, last: int | None = None) -> dict[str, float]:
-    """Spine (L5/S1 proxy) moment over samples first..last: peak |M| (N m), the signed value
-    there, int |M| dt and int M dt (N m s)."""
+def spine_stats(motion: Motion, first: int = 0, last: int | None = None, own: int | None = None) -> dict[str, float]:
+    """Spine (L5/S1 proxy) moment over samples first..last: peak |M| (N m) over own..last
+    (as joint_stats), the signed value there, int |M| dt and int M dt (N m s)."""
     last = len(motion.time) - 1 if last is None else last
     sl = slice(first, last + 1)
     m, w = motion.tau[sl, SPINE], _interval_weights(motion.time[sl])
-    k = int(np.argmax(np.abs(m)))
+    k0 = 0 if own is None else min(own - first, len(m) - 1)
+    k = k0 + int(np.argmax(np.abs(m[k0:])))
     return {
         "peak_abs_Nm": float(abs(m[k])),
         "peak_Nm": float(m[k]),
@@ -143,7 +150,7 @@ def niosh_of_segment(motion: Motion, seg: Segment, task: NioshTask, points: dict
     load = float(np.max(motion.box_mass[seg.first:seg.last + 1]))
     res = assess_lift(load, at(seg.first), at(seg.last), task).as_dict()
     res["phase"] = seg.name
-    res["spine"] = spine_stats(motion, seg.first, seg.last)
+    res["spine"] = spine_stats(motion, seg.first, seg.last, seg.own)
     return res
 
 
@@ -163,8 +170,8 @@ def ergonomic_summary(motion: Motion, task: NioshTask | None = None) -> dict:
     phases = {
         s.name: {
             "duration_s": float(motion.time[s.last] - motion.time[s.first]),
-            "joints": joint_stats(motion, s.first, s.last),
-            "spine": spine_stats(motion, s.first, s.last),
+            "joints": joint_stats(motion, s.first, s.last, s.own),
+            "spine": spine_stats(motion, s.first, s.last, s.own),
         }
         for s in segs
     }
