@@ -1,6 +1,13 @@
 """The predicted carrying step against published normal walking, on the dense output.
 
     .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel] [--join heel_strike|mid_stance]
+        [--rocker-end S] [--rates W] [--passive] [--force-velocity]
+
+The last four select the model: the heel roll-down's end (CarrySettings.rocker_end), the
+force- and torque-rate weights (Numerics.force_rate, torque_rate), the passive joint
+moments (Numerics.passive_moments) and the force-velocity strength (Numerics.force_velocity);
+the most human step found is `--landing heel --rocker-end 0.3 --rates 1e-4 --passive`
+(docs/findings/carrying.md).
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
 (warm-started from the seeds) and evaluates it at 1 kHz from the solution
@@ -18,11 +25,20 @@ vertical GRF peaks 1.1-1.2 weights, trough ~0.7.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 import numpy as np
 
 from deliversim import load_skeleton
-from deliversim.tasks.carry import C_DISCOMFORT_CARRY, JOINS, LANDINGS, TOE_OFF, CarrySettings
+from deliversim.tasks.carry import (
+    C_DISCOMFORT_CARRY,
+    HEEL_ROCKER_END,
+    JOINS,
+    LANDINGS,
+    TOE_OFF,
+    CarrySettings,
+    carry_numerics,
+)
 from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF, solve_step
 from deliversim.tasks.dense import evaluate_phase, uniform_times
 
@@ -111,14 +127,21 @@ def main() -> None:
     ap.add_argument("--discomfort", type=float, default=C_DISCOMFORT_CARRY, help="c_j of the carrying step")
     ap.add_argument("--landing", choices=LANDINGS, default="flat", help="touch-down: flat (thesis) or on the heel")
     ap.add_argument("--join", choices=JOINS, default="heel_strike", help="steps joined at heel strike or mid-stance")
+    ap.add_argument("--rocker-end", type=float, default=HEEL_ROCKER_END, help="with --landing heel: foot flat by S")
+    ap.add_argument("--rates", type=float, default=None, metavar="W", help="force- and torque-rate weights")
+    ap.add_argument("--passive", action="store_true", help="passive joint moments (Riener & Edrich 1999)")
+    ap.add_argument("--force-velocity", action="store_true", help="the effort against the force-velocity strength")
     args = ap.parse_args()
+    num = replace(carry_numerics(), passive_moments=args.passive, force_velocity=args.force_velocity)
+    if args.rates is not None:
+        num = replace(num, force_rate=args.rates, torque_rate=args.rates)
     skel = load_skeleton()
     width = 12
     print(f"{'case':<24}" + "".join(f"{k:>{width}}" for k in NORMAL))
     print(f"{'normal walking':<24}" + "".join(f"{v:>{width}}" for v in NORMAL.values()))
     for weight, speed in CASES:
         settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing,
-                                 join=args.join)
+                                 join=args.join, rocker_end=args.rocker_end, numerics=num)
         o = solve_step(skel, settings)
         t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"

@@ -103,6 +103,11 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
     return 1.15 * leg_length * froude**0.3
 
 
+# Numerics fields that change the objective only (not the problem's variables).
+OBJECTIVE_TERMS = ("force_regularisation", "force_rate", "torque_rate", "passive_moments", "force_velocity",
+                   "pelvis_acceleration")
+
+
 def carry_numerics() -> Numerics:
     """13 control points (10 knot intervals: events at 0.2 and 0.7 on knots), CARRY_SAMPLES
     samples, force and torque rates and the pelvis's pitch acceleration penalised. Six
@@ -321,8 +326,13 @@ def solve_carry(
     box_mass = settings.weight / skel.gravity
     if settings.landing == "heel" and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
-        # inputs (same variables; seeded), whose landing then rolls onto the heel.
-        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END)
+        # inputs (same variables; seeded), whose landing then rolls onto the heel. The flat
+        # step keeps the default objective terms: from the flat optimum of lighter rates
+        # and passive moments the heel step ended on a worse optimum (80 N, 1.2 m/s:
+        # 0.0834, swing knee 85 deg, against 0.0699 and 60; docs/findings/carrying.md).
+        terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
+        numerics = replace(settings.numerics, **terms)
+        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, numerics=numerics)
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
     pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)
     L = settings.length
