@@ -10,6 +10,10 @@ stopping transition is solved for a right-leading state (the carrying step's ini
 state, shifted by the distance walked) and mirrored when the last step left the left foot
 in front. The unload starts from the standing state with the feet together; its box
 target is relative to the feet.
+
+With landing = 'heel' the steps land on the heel, the start's first step too
+('start_heel'), and the stop starts where the next step's roll-down ends ('stop_flat', at
+HEEL_ROCKER_END of it): the motion plays that step up to there (a part with an `until`).
 """
 
 from __future__ import annotations
