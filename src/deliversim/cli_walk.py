@@ -135,7 +135,8 @@ def add_walk_parsers(sub, add_outputs) -> None:
         choices=LANDINGS,
         default="flat",
         help="the carrying steps' touch-down: flat, as in the thesis (default), or on the heel, rolling down "
-        "to flat (the stop then starts from the flat foot; no stored seeds yet: about 2 minutes of solving)",
+        "to flat (the stop then starts from the flat foot; seeds for 80 N at 1.2 m/s: 20-30 s of solving near "
+        "them, minutes far from them)",
         **store,
     )
     d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver], [body]; options win")
