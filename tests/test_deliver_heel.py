@@ -55,9 +55,13 @@ def test_the_walk_is_one_cut_step_longer_and_the_dense_output_plays_it(heel_deli
     assert walked == pytest.approx((first + 1 + 2) * L, abs=0.1)
     dense = heel_delivery.dense_motion()
     assert dense.time[-1] == pytest.approx(m.time[-1], abs=1e-9)
-    # The dense rows agree with the stitched samples where both exist (the cut step's end).
+    # The stitched samples have the cut step's end where the parts say; the dense row next
+    # to it is that state moved on over the time between them, with the acceleration of
+    # the side it lies on (the accelerations jump at this join: C1 only).
     t_cut = sum(part_duration(p) for p in heel_delivery.parts[:5])
     i, j = np.argmin(np.abs(dense.time - t_cut)), np.argmin(np.abs(m.time - t_cut))
     assert abs(m.time[j] - t_cut) < 1e-9
-    if abs(dense.time[i] - t_cut) < 1e-9:
-        np.testing.assert_allclose(dense.q[i], m.q[j], atol=1e-6)
+    dt = dense.time[i] - m.time[j]
+    assert abs(dt) <= 0.5 / 200.0 + 1e-9
+    qdd = heel_delivery.phases["transition_2"].motion.qdd[0] if dt > 0 else m.qdd[j]
+    np.testing.assert_allclose(dense.q[i], m.q[j] + m.qd[j] * dt + 0.5 * qdd * dt**2, atol=1e-4)

@@ -327,9 +327,8 @@ def solve_carry(
     if settings.landing == "heel" and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
         # inputs (same variables; seeded), whose landing then rolls onto the heel. The flat
-        # step keeps the default objective terms: from the flat optimum of lighter rates
-        # and passive moments the heel step ended on a worse optimum (80 N, 1.2 m/s:
-        # 0.0834, swing knee 85 deg, against 0.0699 and 60; docs/findings/carrying.md).
+        # step keeps the default objective terms: from the flat optimum of other terms the
+        # heel step ended on worse optima (docs/findings/carrying.md).
         terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
         numerics = replace(settings.numerics, **terms)
         flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, numerics=numerics)

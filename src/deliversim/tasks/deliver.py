@@ -63,8 +63,8 @@ RELAXED = (f"the root residual relaxed to {' and '.join(f'{r:g}' for r in ROOT_R
            "and the box-below-chin rows released")
 
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
-# s, the stop's kinematic guess: from the flat foot 0.8 s ended on a better optimum than
-# 0.55 (objective 0.379 against 0.407; docs/findings/carrying.md, "The delivery on heel landings").
+# s, the stop's kinematic guess (from the flat foot a shorter one ended on a worse optimum:
+# docs/findings/carrying.md, "The delivery on heel landings").
 STOP_GUESS_DURATION = {"stop": 1.0, "stop_flat": 0.8}
 MAX_STEPS = 20
 
@@ -167,14 +167,6 @@ class DeliveryOutcome:
         return dense_sequence(self.parts, rate)
 
 
-def _spline_state(pb, x: np.ndarray, duration: float, which: int) -> tuple[np.ndarray, np.ndarray]:
-    """(u, du/dt) of a foot-space phase solution at s = 0 (which=0) or s = 1 (which=-1)."""
-    C = pb.layout.unpack(x)["C"]
-    k = 3.0 * (pb.layout.n_ctrl - 3)
-    du = k * (C[1] - C[0]) if which == 0 else k * (C[-1] - C[-2])
-    return C[which].copy(), du / duration
-
-
 def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
     """Warm start from the stored seeds (a blend or the nearest), else from guess() (x0)."""
     pb = transition_problem(skel, transition_numerics(kind), kind)
@@ -245,13 +237,8 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     return out
 
 
-def _carry_start(carry: PhaseOutcome, settings: DeliverySettings) -> tuple[np.ndarray, np.ndarray]:
-    """(u, du/dt) (14,) each of the carrying step at its start (right heel strike)."""
-    return _spline_state(carry.problem, carry.extra["x"], settings.carry().duration, 0)
-
-
 def _carry_state_at(carry: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray]:
-    """(u, du/dt) (14,) each of the carrying step at fraction s of it."""
+    """(u, du/dt) (14,) each of the carrying step at fraction s of it (0: right heel strike)."""
     C = carry.problem.layout.unpack(carry.extra["x"])["C"]
     N0, N1, _ = basis(carry.problem.layout.n_ctrl, np.array([s]))
     return (N0 @ C)[0], (N1 @ C)[0] / carry.result.duration
@@ -273,7 +260,7 @@ def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> flo
 def start_params(skel: Skeleton, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> dict:
     """The start transition's parameters: from the lift's final state to the carrying
     step's first state (the latter in the frame of a first step of 0; the problem moves it)."""
-    uc0, duc0 = _carry_start(carry, settings)
+    uc0, duc0 = _carry_state_at(carry, 0.0)
     return {
         "box_mass": settings.weight / skel.gravity,
         "ankle_y": [0.0, 0.0],
