@@ -8,7 +8,8 @@ first, so the chain starts from the automatic guesses): the baseline lift and th
 1.2 m/s carrying step, the other thesis carrying cases by continuation from their
 neighbours, then the deliveries of a grid (80-160 N by 20 N at 1.0-1.3 m/s by 0.1 m/s, 80 N
 at 1.35 m/s, 80-120 N at 1.4 m/s), whose transitions, carrying step and unload become seeds too (and the
-lift, once per weight). Prints each solve's start and iterations. Takes ~4 minutes from
+delivery's lift, which ends still, once per weight: lift_still; the thesis's lift at those
+weights too). Prints each solve's start and iterations. Takes ~4 minutes from
 the stored seeds, ~6 with --fresh (its first delivery's start transition from the guess:
 ~3 minutes; measured with DELIVERSIM_COMPILE=wait); run it after any change to a
 problem's structure (tests/test_seeds.py says when). --polish only re-solves the stored
@@ -134,6 +135,7 @@ def _problems(skel, numerics: dict | None = None) -> dict:
 
     return {
         "lift": lambda: lift_problem(skel, num(Numerics()), False),
+        "lift_still": lambda: lift_problem(skel, num(Numerics()), False, True),
         "lift_from_state": lambda: lift_problem(skel, num(Numerics()), True),
         "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
         "transition_start": lambda: transition_problem(skel, num(transition_numerics("start")), "start"),
@@ -246,6 +248,8 @@ def main() -> None:
             old.unlink()
     t0 = time.perf_counter()
     store(solve_lift(skel, LiftSettings()), "baseline")
+    for w in GRID_WEIGHTS[1:]:  # `deliversim lift` and the sweeps at the grid's weights
+        store(solve_lift(skel, LiftSettings(weight=w)), f"{w:g}N")
     # `deliversim unload` (the baseline reversed): from the lift's seed it took 683
     # iterations through the homotopy, cold 28 (docs/findings/seeds.md).
     store(solve_lift(skel, LiftSettings(**UNLOAD_DEFAULTS), phase="unload"), "unload")
@@ -268,7 +272,7 @@ def solve_deliveries(skel, deliveries, phases=("transition_1", "carry", "transit
         for name in phases:
             if name != "carry" or case not in carried:
                 store(out.phases[name], case)
-        if settings.speed == GRID_SPEEDS[0] and settings.weight != LiftSettings().weight and "carry" in phases:
+        if settings.speed == GRID_SPEEDS[0] and "carry" in phases:
             store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
 
 

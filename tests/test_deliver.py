@@ -33,7 +33,7 @@ def test_phases_join_in_position_and_velocity(delivery):
     for b in delivery.boundaries:
         assert b["q"] <= 1e-6 and b["qd"] <= 1e-6, b
     # What else jumps there is reported (issue 15, item 3): the step join repeats the forces
-    # mirrored, the other joins do not match them yet (docs/findings/smooth_walking.md).
+    # mirrored, the walking joins do not match them yet (docs/findings/smooth_walking.md).
     step_join = delivery.boundaries[2]
     assert (step_join["from"], step_join["to"]) == ("carry", "carry")
     assert step_join["force_bw"] <= 1e-6
@@ -41,6 +41,21 @@ def test_phases_join_in_position_and_velocity(delivery):
     start = delivery.phases["transition_1"].motion
     assert delivery.boundaries[0]["tau"] == pytest.approx(np.abs(lift_end.tau[-1, 3:] - start.tau[0, 3:]).max())
     assert all(b["qdd_dof"] in DOF_NAMES and b["tau_dof"] in DOF_NAMES[3:] for b in delivery.boundaries)
+
+
+def test_the_at_rest_joins_are_c2(delivery, skeleton):
+    """Lift -> start and stop -> unload (issue 15, item 3): the lift ends and the stop ends
+    still (qdd = 0), the next phase starts still on the same contact forces, so q, qd, qdd
+    and the forces (hence the torques) are continuous there; the stop's left foot lands
+    with zero acceleration."""
+    first, last = delivery.boundaries[0], delivery.boundaries[-1]
+    assert (first["from"], first["to"], last["from"], last["to"]) == ("lift", "transition_1", "transition_2", "unload")
+    for b in (first, last):
+        assert b["qdd"] <= 1e-6 and b["force_bw"] <= 0.01, b
+        assert b["tau"] <= 0.01 * skeleton.total_mass * skeleton.gravity, b  # N m: continuous
+    for name, row in (("lift", -1), ("transition_2", -1), ("unload", 0)):
+        m = delivery.phases[name].motion
+        assert np.abs(m.qd[row]).max() <= 1e-6 and np.abs(m.qdd[row]).max() <= 1e-6, name
 
 
 def test_stitched_motion_is_balanced_and_in_order(delivery, skeleton):

@@ -12,13 +12,14 @@ from deliversim.tasks.lift import lift_problem, solve_lift
 from deliversim.tasks.settings import LiftSettings, Numerics
 from deliversim.tasks.transition import transition_numerics, transition_problem
 
-KINDS = ("lift", "lift_from_state", "carry", "transition_start", "transition_stop", "transition_start_heel",
-         "transition_stop_flat")
+KINDS = ("lift", "lift_still", "lift_from_state", "carry", "transition_start", "transition_stop",
+         "transition_start_heel", "transition_stop_flat")
 
 
 def _problem(skel, kind):
     return {
         "lift": lambda: lift_problem(skel, Numerics(), False),
+        "lift_still": lambda: lift_problem(skel, Numerics(), False, True),
         "lift_from_state": lambda: lift_problem(skel, Numerics(), True),
         "carry": lambda: carry_problem(skel, CarrySettings().numerics),
         "transition_start": lambda: transition_problem(skel, transition_numerics("start"), "start"),
@@ -52,7 +53,7 @@ def _check_seeds(skeleton, kind: str, every: int) -> None:
     assert lib, f"no seeds for {kind}"
     for s in lib:
         assert s.key == pb.structure_key, f"{s.name} is stale: rerun scripts/make_seeds.py"
-    default = ("__80N_1.2", "__baseline")
+    default = ("__80N_1.2", "__baseline", "__80N")
     for s in [s for k, s in enumerate(lib) if k % every == 0 or s.name.endswith(default)]:
         r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
         assert r.success, (s.name, r.status)

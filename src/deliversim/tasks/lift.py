@@ -8,8 +8,10 @@ with ankles at y = 0, the box (at the hand) clear of the trunk and legs, the han
 box at t = 0 and t = T, at rest at both ends. With per-point normal forces >= 0 at
 heel, ball and toe, the centre of pressure lies inside each foot by construction.
 
-Unloading is the same problem; with ``start_state`` given (a previous phase's final q and
-qd, as in the delivery) the start is fixed to it instead of to the box location.
+Unloading is the same problem; with ``start_state`` given (a previous phase's final q, qd
+and contact forces, as in the delivery) the start is fixed to it instead of to the box
+location, still (u'' = 0) and on those forces, so that the join is C2. In the delivery the
+lift ends still too (``still_end``), so that the start transition can join it C2.
 """
 
 from __future__ import annotations
@@ -41,12 +43,18 @@ class SolveFailedError(RuntimeError):
         )
 
 
+UPPER_BODY = (3, 4, 5)  # spine, shoulder, elbow (DOF indices)
+
+
 @lru_cache(maxsize=8)
-def lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool = False) -> CompiledPhase:
-    """The compiled lift NLP (built once per skeleton, numerics and start kind).
+def lift_problem(
+    skel: Skeleton, numerics: Numerics, fixed_start: bool = False, still_end: bool = False
+) -> CompiledPhase:
+    """The compiled lift NLP (built once per skeleton, numerics, start and end kind).
 
     Parameters: duration (s), box_mass (kg), box_start (2,), box_end (2,) (m, relative to
-    the ankles); with fixed_start also q0 (14,) and qd0 (14,).
+    the ankles); with fixed_start also q0 (14,), qd0 (14,) and F0 (12,, the previous
+    phase's last contact forces in body-plus-box weights). still_end: qdd = 0 at the end.
     """
     pb = PhaseProblem(skel, numerics, planted_map(skel, ("r", "l")))
     start, end = pb.param("box_start", 2), pb.param("box_end", 2)
@@ -57,11 +65,18 @@ def lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool = False) 
         u0, ud0 = pb.independent_at(0)
         pb.equal("start_q", u0 - pb.param("q0", 14)[ind])
         pb.equal("start_qd", ud0 - pb.param("qd0", 14)[ind])
+        # C2 from a previous phase that ended still: the upper body still and the forces
+        # equal; the pelvis's acceleration then follows from the root equations (a row on
+        # it too would be redundant).
+        pb.still_at("start", [ind.index(j) for j in UPPER_BODY])
+        pb.forces_at_start("start_forces", pb.param("F0", 12))
     else:
         pb.equal("box_start", hand[0, :].T - start)
         pb.rest_at("start")
     pb.equal("box_end", hand[-1, :].T - end)
     pb.rest_at("end")
+    if still_end:
+        pb.still_at("end")
     box_clear_of_body(pb)
     return pb.build()
 
@@ -128,17 +143,20 @@ def solve_lift(
     skel: Skeleton,
     settings: LiftSettings,
     phase: str = "lift",
-    start_state: tuple[np.ndarray, np.ndarray] | None = None,
+    start_state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     feet_y: float = 0.0,
+    still_end: bool = False,
 ) -> PhaseOutcome:
     """Solve a lift or an unload. Raises SolveFailedError when IPOPT fails; never returns a failed motion.
 
-    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0),
-    each (14,), to start from a previous phase's final state instead of at the box.
+    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0, F0),
+    (14,), (14,) and (12,) (contact forces in body-plus-box weights), to start from a
+    previous phase's final state instead of at the box. still_end: end with qdd = 0 (the
+    delivery's lift, which the start transition joins C2).
     """
     settings.validate(skel)
     box_mass = settings.weight / skel.gravity
-    pb = lift_problem(skel, settings.numerics, start_state is not None)
+    pb = lift_problem(skel, settings.numerics, start_state is not None, still_end)
     params = {
         "duration": settings.duration,
         "box_mass": box_mass,
@@ -147,7 +165,7 @@ def solve_lift(
         "box_end": [feet_y + settings.d2, settings.h2],
     }
     if start_state is not None:
-        params["q0"], params["qd0"] = start_state
+        params["q0"], params["qd0"], params["F0"] = start_state
 
     def guess() -> np.ndarray:
         q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)
@@ -158,7 +176,7 @@ def solve_lift(
             q_start = np.asarray(start_state[0], dtype=float)
         return initial_guess(pb, skel, q_start, q_end, box_mass)
 
-    kind = "lift" if start_state is None else "lift_from_state"
+    kind = "lift_from_state" if start_state is not None else "lift_still" if still_end else "lift"
     r = solve_from_seed_or_guess(kind, pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
