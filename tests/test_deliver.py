@@ -43,19 +43,16 @@ def test_phases_join_in_position_and_velocity(delivery):
     assert all(b["qdd_dof"] in DOF_NAMES and b["tau_dof"] in DOF_NAMES[3:] for b in delivery.boundaries)
 
 
-def test_the_at_rest_joins_are_c2(delivery, skeleton):
-    """Lift -> start and stop -> unload (issue 15, item 3): the lift ends and the stop ends
-    still (qdd = 0), the next phase starts still on the same contact forces, so q, qd, qdd
-    and the forces (hence the torques) are continuous there; the stop's left foot lands
-    with zero acceleration."""
-    first, last = delivery.boundaries[0], delivery.boundaries[-1]
-    assert (first["from"], first["to"], last["from"], last["to"]) == ("lift", "transition_1", "transition_2", "unload")
-    for b in (first, last):
-        assert b["qdd"] <= 1e-6 and b["force_bw"] <= 0.01, b
-        assert b["tau"] <= 0.01 * skeleton.total_mass * skeleton.gravity, b  # N m: continuous
-    for name, row in (("lift", -1), ("transition_2", -1), ("unload", 0)):
-        m = delivery.phases[name].motion
-        assert np.abs(m.qd[row]).max() <= 1e-6 and np.abs(m.qdd[row]).max() <= 1e-6, name
+def test_the_lift_to_start_join_is_c2(delivery):
+    """Issue 15, item 3: the delivery's lift ends still (qdd = 0) and the start transition
+    begins still on the lift's last contact forces, so q, qd, qdd, the forces and hence the
+    torques are continuous there."""
+    b = delivery.boundaries[0]
+    assert (b["from"], b["to"]) == ("lift", "transition_1")
+    assert b["qdd"] <= 1e-6 and b["force_bw"] <= 1e-6 and b["tau"] <= 1e-3, b  # rad/s^2, weights, N m
+    lift, start = delivery.phases["lift"].motion, delivery.phases["transition_1"].motion
+    for m, row in ((lift, -1), (start, 0)):
+        assert np.abs(m.qd[row]).max() <= 1e-6 and np.abs(m.qdd[row]).max() <= 1e-6
 
 
 def test_stitched_motion_is_balanced_and_in_order(delivery, skeleton):

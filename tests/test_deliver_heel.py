@@ -35,8 +35,7 @@ def test_the_stop_starts_where_the_roll_down_ends(heel_delivery, skeleton):
     for x in b:
         assert x["q"] <= 1e-6 and x["qd"] <= 1e-6, x
     assert b[4]["force_bw"] > 0.0 and b[3]["force_bw"] <= 1e-6  # the step join repeats its forces
-    for x in (b[0], b[-1]):  # the at-rest joins are C2 here too (the lift and the stop end still)
-        assert x["qdd"] <= 1e-6 and x["force_bw"] <= 0.01, x
+    assert b[0]["qdd"] <= 1e-6 and b[0]["force_bw"] <= 1e-6, b[0]  # lift -> start is C2 here too
     carry = heel_delivery.phases["carry"]
     cut = heel_delivery.parts[4]
     assert cut[4] == HEEL_ROCKER_END and part_duration(cut) == pytest.approx(HEEL_ROCKER_END * carry.result.duration)

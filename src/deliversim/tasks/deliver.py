@@ -52,8 +52,6 @@ from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
     START_LEFT,
     START_RIGHT,
-    STOP_TWO_LEFT,
-    STOP_TWO_RIGHT,
     box_ceiling,
     first_step,
     transition_numerics,
@@ -67,8 +65,7 @@ RELAXED = (f"the root residual relaxed to {' and '.join(f'{r:g}' for r in ROOT_R
 PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 # s, the stop's kinematic guess (from the flat foot a shorter one ended on a worse optimum:
 # docs/findings/carrying.md, "The delivery on heel landings").
-STOP_GUESS_DURATION = {"stop": 1.0, "stop_flat": 0.8, "stop_two": 1.1}
-STOP_TWO_GUESS_STEP = 0.4  # m, where the two-step stop's guess lands the left ball ahead of the right
+STOP_GUESS_DURATION = {"stop": 1.0, "stop_flat": 0.8}
 MAX_STEPS = 20
 
 
@@ -240,22 +237,11 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     return out
 
 
-def _carry_state_at(carry: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(u, du/dt, d2u/dt2) (14,) each of the carrying step at fraction s of it (0: right
-    heel strike)."""
+def _carry_state_at(carry: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(u, du/dt) (14,) each of the carrying step at fraction s of it (0: right heel strike)."""
     C = carry.problem.layout.unpack(carry.extra["x"])["C"]
-    N0, N1, N2 = basis(carry.problem.layout.n_ctrl, np.array([s]))
-    T = carry.result.duration
-    return (N0 @ C)[0], (N1 @ C)[0] / T, (N2 @ C)[0] / T**2
-
-
-def _forces_at(m: Motion, row: int, t: float) -> np.ndarray:
-    """(12,) contact forces of m at its sample `row`, which must be at time t (s), in
-    body-plus-box weights."""
-    if abs(m.time[row] - t) > 1e-9:
-        raise ValueError(f"no sample at t = {t:g} s (nearest {m.time[row]:g} s)")
-    weight = (m.skeleton.total_mass + m.box_mass[row]) * m.skeleton.gravity
-    return m.f_contact[row] / weight
+    N0, N1, _ = basis(carry.problem.layout.n_ctrl, np.array([s]))
+    return (N0 @ C)[0], (N1 @ C)[0] / carry.result.duration
 
 
 def _rows(m: Motion, keep: np.ndarray) -> Motion:
@@ -274,7 +260,7 @@ def _carry_frame_shift(skel: Skeleton, carry: PhaseOutcome, first: float) -> flo
 def start_params(skel: Skeleton, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> dict:
     """The start transition's parameters: from the lift's final state to the carrying
     step's first state (the latter in the frame of a first step of 0; the problem moves it)."""
-    uc0, duc0, _ = _carry_state_at(carry, 0.0)
+    uc0, duc0 = _carry_state_at(carry, 0.0)
     return {
         "box_mass": settings.weight / skel.gravity,
         "ankle_y": [0.0, 0.0],
@@ -350,15 +336,10 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
     The unload starts standing, feet together, solved with the feet at y = 0 and shifted."""
     L3 = skel.lengths["foot"]
     kind = settings.stop_kind
-    uc0, duc0, dduc0 = _carry_state_at(carry, settings.stop_from)
+    uc0, duc0 = _carry_state_at(carry, settings.stop_from)
     spb = transition_problem(skel, transition_numerics(kind), kind)
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (0.0 if kind == "stop_flat" else TOE_OFF, 1.0)}
-    more, ahead = (), 0.0
-    if kind == "stop_two":
-        feet2 = {"l": (0.0, STOP_TWO_LEFT[0]), "r": (STOP_TWO_RIGHT[1], 1.0)}
-        more, ahead = (STOP_TWO_GUESS_STEP,), STOP_TWO_GUESS_STEP
-        u_stand = _shifted_u(u_stand, ahead)
     box_mass = settings.weight / skel.gravity
     row = int(np.argmin(np.abs(carry.motion.time - settings.stop_from * carry.result.duration)))
     ceiling = box_ceiling(carry.motion, row)
@@ -369,9 +350,6 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         "du0": duc0,
         "box_ceiling": ceiling,
     }
-    if kind == "stop_two":  # C2 with the cut step: its accelerations and forces there
-        params["ddu0"] = dduc0
-        params["F0"] = _forces_at(carry.motion, row, settings.stop_from * carry.result.duration)
     coarse = coarse_numerics(transition_numerics(kind))
 
     def build_coarse():
@@ -383,25 +361,22 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         """The kinematic guess solved on p through the balance continuation with the
         box-below-chin rows released, whose primal and dual point starts the full solve (ten
         times fewer iterations: docs/findings/performance.md), or the guess if that failed."""
-        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), STOP_GUESS_DURATION[kind], more,
+        x_kin = walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), STOP_GUESS_DURATION[kind],
                               velocities=(duc0, np.zeros(14)))
         h = through_balance(p, params, x_kin, ubg=released_chin(p))
         first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
-    t2, x2 = _solve_transition(skel, kind, params, coarse_first(spb, build_coarse, params, kinematic, first),
-                               "transition_2")
+    t2, _ = _solve_transition(skel, kind, params, coarse_first(spb, build_coarse, params, kinematic, first),
+                              "transition_2")
     if first:
         n = min(coarse.n_samples, spb.layout.n_samples)
         t2.result = with_first_solve(t2.result, first, f"{RELAXED}, on {n} samples")
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
-    if kind == "stop_two":  # the feet end together where the braking step lands
-        feet_y += float(x2[spb.layout.slices()["extra"].start + 3])
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
-    unload = solve_lift(skel, settings.unload(), phase="unload",
-                        start_state=(q_stand, np.zeros(14), _last_forces(t2.motion)))
+    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     return t2, unload, feet_y
 
@@ -409,7 +384,8 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
 def _last_forces(m: Motion) -> np.ndarray:
     """(12,) contact forces of m's last sample in body-plus-box weights: what the next phase
     starts on (a C2 join)."""
-    return _forces_at(m, -1, float(m.time[-1]))
+    weight = (m.skeleton.total_mass + m.box_mass[-1]) * m.skeleton.gravity
+    return m.f_contact[-1] / weight
 
 
 def released_chin(p: CompiledPhase) -> np.ndarray:

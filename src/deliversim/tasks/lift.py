@@ -10,8 +10,8 @@ heel, ball and toe, the centre of pressure lies inside each foot by construction
 
 Unloading is the same problem; with ``start_state`` given (a previous phase's final q, qd
 and contact forces, as in the delivery) the start is fixed to it instead of to the box
-location, still (u'' = 0) and on those forces, so that the join is C2. In the delivery the
-lift ends still too (``still_end``), so that the start transition can join it C2.
+location. In the delivery the lift ends still (``still_end``), so that the start
+transition can join it C2.
 """
 
 from __future__ import annotations
@@ -46,15 +46,21 @@ class SolveFailedError(RuntimeError):
 UPPER_BODY = (3, 4, 5)  # spine, shoulder, elbow (DOF indices)
 
 
-@lru_cache(maxsize=8)
 def lift_problem(
     skel: Skeleton, numerics: Numerics, fixed_start: bool = False, still_end: bool = False
 ) -> CompiledPhase:
-    """The compiled lift NLP (built once per skeleton, numerics, start and end kind).
+    """The compiled lift (_lift_problem), built once per skeleton, numerics, start and end
+    kind however they are passed (lru_cache alone keys f(s, n, False) and
+    f(s, n, False, False) apart)."""
+    return _lift_problem(skel, numerics, bool(fixed_start), bool(still_end))
+
+
+@lru_cache(maxsize=8)
+def _lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool, still_end: bool) -> CompiledPhase:
+    """The compiled lift NLP.
 
     Parameters: duration (s), box_mass (kg), box_start (2,), box_end (2,) (m, relative to
-    the ankles); with fixed_start also q0 (14,), qd0 (14,) and F0 (12,, the previous
-    phase's last contact forces in body-plus-box weights). still_end: qdd = 0 at the end.
+    the ankles); with fixed_start also q0 (14,) and qd0 (14,). still_end: qdd = 0 at the end.
     """
     pb = PhaseProblem(skel, numerics, planted_map(skel, ("r", "l")))
     start, end = pb.param("box_start", 2), pb.param("box_end", 2)
@@ -65,11 +71,6 @@ def lift_problem(
         u0, ud0 = pb.independent_at(0)
         pb.equal("start_q", u0 - pb.param("q0", 14)[ind])
         pb.equal("start_qd", ud0 - pb.param("qd0", 14)[ind])
-        # C2 from a previous phase that ended still: the upper body still and the forces
-        # equal; the pelvis's acceleration then follows from the root equations (a row on
-        # it too would be redundant).
-        pb.still_at("start", [ind.index(j) for j in UPPER_BODY])
-        pb.forces_at_start("start_forces", pb.param("F0", 12))
     else:
         pb.equal("box_start", hand[0, :].T - start)
         pb.rest_at("start")
@@ -143,16 +144,15 @@ def solve_lift(
     skel: Skeleton,
     settings: LiftSettings,
     phase: str = "lift",
-    start_state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    start_state: tuple[np.ndarray, np.ndarray] | None = None,
     feet_y: float = 0.0,
     still_end: bool = False,
 ) -> PhaseOutcome:
     """Solve a lift or an unload. Raises SolveFailedError when IPOPT fails; never returns a failed motion.
 
-    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0, F0),
-    (14,), (14,) and (12,) (contact forces in body-plus-box weights), to start from a
-    previous phase's final state instead of at the box. still_end: end with qdd = 0 (the
-    delivery's lift, which the start transition joins C2).
+    feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0),
+    each (14,), to start from a previous phase's final state instead of at the box.
+    still_end: end with qdd = 0 (the delivery's lift, which the start transition joins C2).
     """
     settings.validate(skel)
     box_mass = settings.weight / skel.gravity
@@ -165,7 +165,7 @@ def solve_lift(
         "box_end": [feet_y + settings.d2, settings.h2],
     }
     if start_state is not None:
-        params["q0"], params["qd0"], params["F0"] = start_state
+        params["q0"], params["qd0"] = start_state
 
     def guess() -> np.ndarray:
         q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)
@@ -181,3 +181,7 @@ def solve_lift(
     if not r.success:
         raise SolveFailedError(phase, r)
     return PhaseOutcome(to_motion(skel, r, box_mass, phase), r, pb.build_time, kind, pb, params)
+
+
+lift_problem.cache_info = _lift_problem.cache_info  # the sweep counts its builds
+lift_problem.cache_clear = _lift_problem.cache_clear

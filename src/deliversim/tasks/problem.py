@@ -465,13 +465,12 @@ class PhaseProblem:
         row = 0 if which == "start" else -1
         self.equal(f"rest_{which}", ca.mtimes(ca.DM(self.N1[[row]]), self.C))
 
-    def still_at(self, which: str, columns=None) -> None:
-        """u'' = 0 at the start ('start') or the end ('end') of the phase for the spline
-        columns `columns` (all by default): with qd = 0 there too the body is still, so a
-        neighbouring phase that starts (or ends) still joins it C2 (issue 15, item 3)."""
+    def still_at(self, which: str) -> None:
+        """u'' = 0 at the start ('start') or the end ('end') of the phase: with qd = 0 there
+        too the body is still, so a neighbouring phase that starts (or ends) still joins it
+        C2 (issue 15, item 3)."""
         row = 0 if which == "start" else -1
-        cols = slice(None) if columns is None else list(columns)
-        self.equal(f"still_{which}", ca.mtimes(ca.DM(self.N2[[row]]), self.C[:, cols]))
+        self.equal(f"still_{which}", ca.mtimes(ca.DM(self.N2[[row]]), self.C))
 
     def forces_at_start(self, name: str, values) -> None:
         """The 12 contact forces at the first sample equal `values` ((12, 1) SX, in

@@ -12,8 +12,8 @@ carrying step's initial state (positions and velocities).
 
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
 the right foot stays flat; the left pushes off on its ball [0, 0.2], swings and lands
-beside the right one at s = 1, where the body is still (at rest, no acceleration: the
-unload joins it C2) holding the box. 'stop_flat' is
+beside the right one at s = 1, where the body is at rest holding the box (not still:
+docs/findings/smooth_walking.md, "The at-rest joins"). 'stop_flat' is
 the stop after a heel landing, from where the right foot's roll-down has ended (the left
 already in the air): the left swings from s = 0 and lands beside the right one at s = 1.
 
@@ -72,14 +72,6 @@ FIRST_STEP_BOUNDS = (0.6, 1.0)
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
 AMD = 0  # MUMPS's AMD ordering (Numerics.seeded_mumps_pivot_order)
 START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's roll-down
-# The two-step stop after a heel landing ('stop_two'), from the cut where the right foot's
-# roll-down ends (the left just off the floor), in fractions of the stop (20 intervals):
-#   left    swing (0, 0.35), lands on its heel and rolls down [0.35, 0.45], flat [0.45, 1]
-#   right   flat [0, 0.45], heel off on its ball [0.45, 0.55], swing (0.55, 1), lands at 1
-STOP_TWO_LEFT = (0.35, 0.45)  # left lands on its heel, flat
-STOP_TWO_RIGHT = (0.45, 0.55)  # right rises on its ball, lifts
-# m ahead of the right ball, where the braking step's left ball may land (an extra)
-STOP_TWO_STEP_BOUNDS = (0.15, 0.8)
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 
 
@@ -92,8 +84,7 @@ def transition_numerics(kind: str) -> Numerics:
     # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
     num = replace(carry_numerics(), max_iter=1500, seeded_mumps_pivot_order=AMD)
-    long = kind.startswith("start") or kind == "stop_two"
-    return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if long else num
+    return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
 
 @lru_cache(maxsize=4)
@@ -103,11 +94,9 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     carrying step's first state, placed as if the first step had no length: the solution
     puts it first_step(x) further ahead) and step_length (m); for 'start' F0 (12,, the
     lift's last contact forces in body-plus-box weights: the start begins on them, its upper
-    body still, as the lift ends), for 'stop_two' ddu0 (14,, the cut step's d2u/dt2 there)
-    and F0 (its forces there); last box_ceiling (m, the hand's highest height above the
-    pelvis point: box_ceiling()). The stops end still (qdd = 0) for the unload."""
-    extras = 4 if kind.startswith("start") or kind == "stop_two" else 3  # the first or braking step
-    pb = walking_phase(skel, numerics, free_duration=True, n_extra=extras)
+    body still, as the lift ends); last box_ceiling (m, the hand's highest height above the
+    pelvis point: box_ceiling())."""
+    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind.startswith("start") else 3)
     sl = pb.layout.slices()["T"]
     pb.lbx[sl], pb.ubx[sl] = DURATION_BOUNDS
     u0p, du0p = pb.param("u0", 14), pb.param("du0", 14)
@@ -151,26 +140,8 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
             fix_ctrl(pb, pb.coords.names.index(name), [n - 1], 0.0)
         pb.equal("feet_together", u1[10] - u0p[6])
         boundary_equal(pb, "end_at_rest", d1, rows("d1"))
-        # Still at the end (qdd = 0), so that the unload joins it C2 (issue 15, item 3).
-        boundary_equal(pb, "end_still", end_second_derivatives(pb)[1], rows("dd1"))
-    elif kind == "stop_two":
-        # Two braking steps: the left lands ahead (at the extra, m) on its heel, the right
-        # swings up beside it; the body ends still; the start is C2 with the step it cuts.
-        k = pb.layout.slices()["extra"].start + 3
-        pb.lbx[k], pb.ubx[k] = STOP_TWO_STEP_BOUNDS
-        land_y = u0p[6] + pb.extra[3]
-        land, flat = STOP_TWO_LEFT
-        left = apply_schedule(pb, "l", [(0.0, land, "swing"), (land, flat, "heel"), (flat, 1.0, "flat")], land_y)
-        rise, lift = STOP_TWO_RIGHT
-        right = apply_schedule(pb, "r", [(0.0, rise, "flat"), (rise, lift, "pivot"), (lift, 1.0, "swing")], u0p[6])
-        for name in ("ball_z_r", "foot_pitch_r", "toe_pitch_r"):
-            fix_ctrl(pb, pb.coords.names.index(name), [n - 1], 0.0)
-        pb.equal("feet_together", u1[6] - land_y)
-        boundary_equal(pb, "end_at_rest", d1, rows("d1"))
-        boundary_equal(pb, "end_still", end_second_derivatives(pb)[1], rows("dd1"))
     else:
-        raise ValueError(
-            f"unknown transition kind {kind!r}; allowed: 'start', 'start_heel', 'stop', 'stop_flat', 'stop_two'")
+        raise ValueError(f"unknown transition kind {kind!r}; allowed: 'start', 'start_heel', 'stop', 'stop_flat'")
     # Start state last: the schedules above have fixed some of its entries already.
     boundary_equal(pb, "start_state_q", u0 - u0p, rows("q0"))
     boundary_equal(pb, "start_state_qd", d0 - pb.T * du0p, rows("d0"))
@@ -181,14 +152,6 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         # follows from the root equations (docs/findings/smooth_walking.md, "The at-rest joins").
         upper = [end_entries(n, j, "dd0") for j in UPPER_BODY]
         boundary_equal(pb, "start_still", end_second_derivatives(pb)[0][list(UPPER_BODY)], upper)
-        pb.forces_at_start("start_forces", pb.param("F0", 12))
-    if kind == "stop_two":
-        # C2 with the carrying step it cuts: its accelerations (ddu0, per s^2) and forces
-        # (F0) there; the pelvis's follow from the root equations.
-        ddu0 = pb.param("ddu0", 14)
-        cols = [j for j in range(14) if j > 2]
-        boundary_equal(pb, "start_qdd", (end_second_derivatives(pb)[0] - pb.T**2 * ddu0)[cols],
-                       [end_entries(n, j, "dd0") for j in cols])
         pb.forces_at_start("start_forces", pb.param("F0", 12))
     hold_box(pb, band=False)
     rel = pb.pos("hand")[:, 1] - pb.pos("pelvis")[:, 1]
