@@ -8,10 +8,9 @@ with ankles at y = 0, the box (at the hand) clear of the trunk and legs, the han
 box at t = 0 and t = T, at rest at both ends. With per-point normal forces >= 0 at
 heel, ball and toe, the centre of pressure lies inside each foot by construction.
 
-Unloading is the same problem; with ``start_state`` given (a previous phase's final q, qd
-and contact forces, as in the delivery) the start is fixed to it instead of to the box
-location. In the delivery the lift ends still (``still_end``), so that the start
-transition can join it C2.
+Unloading is the same problem; with ``start_state`` given (a previous phase's final q and
+qd, as in the delivery) the start is fixed to it instead of to the box location. In the
+delivery the lift ends still (``still_end``), so that the start transition can join it C2.
 """
 
 from __future__ import annotations
@@ -80,6 +79,10 @@ def _lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool, still_e
         pb.still_at("end")
     box_clear_of_body(pb)
     return pb.build()
+
+
+lift_problem.cache_info = _lift_problem.cache_info  # the sweep counts its builds
+lift_problem.cache_clear = _lift_problem.cache_clear
 
 
 @dataclass
@@ -182,6 +185,3 @@ def solve_lift(
         raise SolveFailedError(phase, r)
     return PhaseOutcome(to_motion(skel, r, box_mass, phase), r, pb.build_time, kind, pb, params)
 
-
-lift_problem.cache_info = _lift_problem.cache_info  # the sweep counts its builds
-lift_problem.cache_clear = _lift_problem.cache_clear
