@@ -141,7 +141,12 @@ def solve_mid_stance(
     """Solve the mid-stance step from the heel-strike step with the same inputs (from x0, a
     guess of that step, or from the seeds) shifted half a step; raises SolveFailedError
     when IPOPT fails."""
-    heel_strike = solve_carry(skel, replace(settings, join="heel_strike"), x0, exclude_seeds)
+    return mid_stance_from(skel, settings, solve_carry(skel, replace(settings, join="heel_strike"), x0, exclude_seeds))
+
+
+def mid_stance_from(skel: Skeleton, settings: CarrySettings, heel_strike: PhaseOutcome) -> PhaseOutcome:
+    """The mid-stance step solved from `heel_strike` (the heel-strike step of the same
+    inputs) shifted half a step; the outcome's source is that step."""
     pb = mid_stance_problem(skel, settings.numerics)
     params = heel_strike.params | {"stance_knee_cap": NO_CAP}
     r = pb.solve(params, shifted_half_a_step(heel_strike, pb, settings.length), start="the heel-strike step shifted")
@@ -156,6 +161,7 @@ def solve_mid_stance(
         "x": r.x,
         "join": "mid_stance",
     }
+    out.source = heel_strike
     return out
 
 

@@ -19,7 +19,7 @@ HEEL_ROCKER_END of it): the motion plays that step up to there (a part with an `
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from deliversim.model.skeleton import DOF_NAMES, Skeleton
 from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
-from deliversim.tasks import progress, threads, workers
+from deliversim.tasks import deliver_mid, progress, threads, workers
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
     HEEL_ROCKER_END,
@@ -41,6 +41,7 @@ from deliversim.tasks.carry import (
     to_walking_motion,
     walking_guess,
 )
+from deliversim.tasks.carry_midstance import solve_step
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
@@ -90,11 +91,14 @@ class DeliverySettings:
     h3: float = 0.3
     unload_duration: float = 1.0
     landing: str = "flat"  # the carrying step's touch-down (CarrySettings.landing); 'heel': see stop_kind
+    join: str = "heel_strike"  # where the walking phases join (CarrySettings.join); 'mid_stance': tasks.deliver_mid
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
     @property
     def start_kind(self) -> str:
         """The start transition: into a heel-landing step its first step lands on the heel too."""
+        if self.join == "mid_stance":
+            return "start_mid"
         return "start_heel" if self.landing == "heel" else "start"
 
     @property
@@ -102,20 +106,23 @@ class DeliverySettings:
         """The stop transition: from heel strike ('stop', after a flat landing) or, after a
         heel landing, from where its roll-down ends ('stop_flat', at s = HEEL_ROCKER_END of
         a step: the stop cannot follow the heel's arc from touch-down;
-        docs/findings/carrying.md, "Landing on the heel")."""
+        docs/findings/carrying.md, "Landing on the heel"); from mid-stance ('stop_mid') with
+        join = 'mid_stance'."""
+        if self.join == "mid_stance":
+            return "stop_mid"
         return "stop_flat" if self.landing == "heel" else "stop"
 
     @property
     def stop_from(self) -> float:
         """Where in a carrying step (fraction) the stop transition starts."""
-        return HEEL_ROCKER_END if self.landing == "heel" else 0.0
+        return HEEL_ROCKER_END if self.landing == "heel" and self.join == "heel_strike" else 0.0
 
     def lift(self) -> LiftSettings:
         return LiftSettings(self.d1, self.h1, self.d2, self.h2, self.weight, self.lift_duration)
 
     def carry(self) -> CarrySettings:
         return CarrySettings(self.speed, self.weight, self.step_length, self.discomfort, leg_length=self.leg_length,
-                             landing=self.landing)
+                             landing=self.landing, join=self.join)
 
     def unload(self) -> LiftSettings:
         return LiftSettings(self.d2, self.h2, self.d3, self.h3, self.weight, self.unload_duration)
@@ -180,13 +187,16 @@ def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, n
 def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
     """Build the five phases' solvers (and their warm-start twins) here, so that the
     workers of solve_delivery only solve (deliversim.tasks.workers); returns them."""
+    mid = settings.join == "mid_stance"
     problems = [
         lift_problem(skel, settings.lift().numerics, False, True),
         carry_problem(skel, settings.carry().numerics, settings.landing == "heel"),
         transition_problem(skel, transition_numerics(settings.start_kind), settings.start_kind),
         transition_problem(skel, transition_numerics(settings.stop_kind), settings.stop_kind),
-        lift_problem(skel, settings.unload().numerics, True),
+        lift_problem(skel, settings.unload().numerics, True, False, mid),
     ]
+    if mid:
+        problems += deliver_mid.problems(skel, settings)
     for pb in problems:
         pb.warm_solver  # noqa: B018 (built on first use)
     return problems
@@ -205,7 +215,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
     t0 = time.perf_counter()
     progress.phase("lift and carry", objective=False)
     lift, carry = workers.both(lambda: solve_lift(skel, settings.lift(), phase="lift", still_end=True),
-                               lambda: solve_carry(skel, settings.carry()), skel, problems, n_workers)
+                               lambda: solve_step(skel, settings.carry()), skel, problems, n_workers)
     out.phases["lift"] = lift
     progress.phase("transitions and unload", objective=False)
     (t1, shift1), (t2, unload, feet_y) = workers.both(
@@ -286,6 +296,8 @@ def start_guess(skel: Skeleton, p: CompiledPhase, params: dict) -> np.ndarray:
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
+    if settings.start_kind == "start_mid":
+        return _start_into_mid_stance(skel, settings, lift, carry)
     L = carry.extra["step_length_m"]
     kind = settings.start_kind
     tpb = transition_problem(skel, transition_numerics(kind), kind)
@@ -318,6 +330,27 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
     return t1, _carry_frame_shift(skel, carry, first)
 
 
+def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome) -> tuple[PhaseOutcome, float]:
+    """Transition 1 into the mid-stance step ('start_mid', C2 at both ends): from the seeds,
+    else from the heel start into the heel-strike step (mid.source) and that step's first
+    half (deliver_mid.start_mid_guess)."""
+    heel_strike = mid.source
+    L = mid.extra["step_length_m"]
+    heel = replace(settings, join="heel_strike")
+    params = deliver_mid.start_mid_params(skel, start_params(skel, heel, lift, heel_strike), mid,
+                                          _carry_frame_shift(skel, mid, 0.0))
+    pb = transition_problem(skel, transition_numerics("start_mid"), "start_mid")
+
+    def guess():
+        t_heel, shift = _start_transition(skel, heel, lift, heel_strike)
+        return deliver_mid.start_mid_guess(pb, t_heel, heel_strike, shift)
+
+    t1, x = _solve_transition(skel, "start_mid", params, guess, "transition_1")
+    first = first_step(pb, x)
+    t1.extra = {"first_step": first, "first_step_m": first * L}
+    return t1, _carry_frame_shift(skel, mid, first)
+
+
 def _flat_start_primal(skel, params: dict, otherwise):
     """A guess() for the heel-landing start: the primal point of the nearest stored flat
     start (the same layout; from the kinematic guess it ended infeasible, from the flat
@@ -327,13 +360,15 @@ def _flat_start_primal(skel, params: dict, otherwise):
     return (lambda: seed.x.copy()) if seed is not None else otherwise
 
 
-def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome, float]:  # noqa: E501
+def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome, with_unload: bool = True) -> tuple[PhaseOutcome, PhaseOutcome | None, float]:  # noqa: E501
     """Transition 2 and the unload, in the carrying step's frame (solve_delivery shifts them
     by where the walk puts that frame, which the start transition decides).
 
     The stop starts from the right-leading state after N steps (mirrored if N is odd); it is
     solved in the carrying step's frame (so its inputs, and its seed, do not depend on N).
     The unload starts standing, feet together, solved with the feet at y = 0 and shifted."""
+    if settings.stop_kind == "stop_mid":
+        return _stop_from_mid_stance(skel, settings, lift, carry)
     L3 = skel.lengths["foot"]
     kind = settings.stop_kind
     uc0, duc0 = _carry_state_at(carry, settings.stop_from)
@@ -374,9 +409,37 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) ->
         t2.result = with_first_solve(t2.result, first, f"{RELAXED}, on {n} samples")
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
+    if not with_unload:
+        return t2, None, feet_y
     q_stand = t2.motion.q[-1].copy()
     q_stand[0] -= feet_y
     unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)))
+    unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
+    return t2, unload, feet_y
+
+
+def _stop_from_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome) -> tuple[PhaseOutcome, PhaseOutcome, float]:  # noqa: E501
+    """Transition 2 from the mid-stance step ('stop_mid': C2 from the step, ending still)
+    and the unload starting still on its last forces; as _stop_and_unload. Cold, the stop
+    starts from the flat delivery's stop (deliver_mid.stop_mid_guess)."""
+    box_mass = settings.weight / skel.gravity
+    params = deliver_mid.stop_mid_params(mid, box_mass)
+
+    def guess():
+        flat = deliver_mid.flat_settings(settings)
+        flat_stop = _stop_and_unload(skel, flat, lift, solve_carry(skel, flat.carry()), with_unload=False)[0]
+        return deliver_mid.stop_mid_guess(pb, mid, flat_stop, params["step_length"])
+
+    pb = transition_problem(skel, transition_numerics("stop_mid"), "stop_mid")
+    t2, _ = _solve_transition(skel, "stop_mid", params, guess, "transition_2")
+    t2.extra = {"braking_step": first_step(pb, t2.result.x)}
+    t2.extra["braking_step_m"] = t2.extra["braking_step"] * params["step_length"]
+    t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
+    feet_y = float(foot_space_of(skel, t2.motion.q[-1])[0][6] - skel.lengths["foot"])
+    q_stand = t2.motion.q[-1].copy()
+    q_stand[0] -= feet_y
+    unload = solve_lift(skel, settings.unload(), phase="unload", start_state=(q_stand, np.zeros(14)),
+                        start_forces=_last_forces(t2.motion))
     unload.motion = shift_motion(unload.motion, feet_y, False, "unload")
     return t2, unload, feet_y
 

@@ -64,8 +64,8 @@ def boundary_equal(pb: PhaseProblem, name: str, expr, rows_of_entries: list[list
 
 
 def end_entries(n_ctrl: int, col: int, which: str) -> list[tuple[int, int]]:
-    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0'), u'(1) ('d1') or u''(0)
-    ('dd0') of a column."""
+    """Control points behind u(0) ('q0'), u(1) ('q1'), u'(0) ('d0'), u'(1) ('d1'), u''(0)
+    ('dd0') or u''(1) ('dd1') of a column."""
     last = n_ctrl - 1
     return {
         "q0": [(0, col)],
@@ -73,6 +73,7 @@ def end_entries(n_ctrl: int, col: int, which: str) -> list[tuple[int, int]]:
         "d0": [(0, col), (1, col)],
         "d1": [(last, col), (last - 1, col)],
         "dd0": [(0, col), (1, col), (2, col)],
+        "dd1": [(last, col), (last - 1, col), (last - 2, col)],
     }[which]
 
 

@@ -46,20 +46,24 @@ UPPER_BODY = (3, 4, 5)  # spine, shoulder, elbow (DOF indices)
 
 
 def lift_problem(
-    skel: Skeleton, numerics: Numerics, fixed_start: bool = False, still_end: bool = False
+    skel: Skeleton, numerics: Numerics, fixed_start: bool = False, still_end: bool = False,
+    still_start: bool = False,
 ) -> CompiledPhase:
     """The compiled lift (_lift_problem), built once per skeleton, numerics, start and end
     kind however they are passed (lru_cache alone keys f(s, n, False) and
     f(s, n, False, False) apart)."""
-    return _lift_problem(skel, numerics, bool(fixed_start), bool(still_end))
+    return _lift_problem(skel, numerics, bool(fixed_start), bool(still_end), bool(still_start))
 
 
 @lru_cache(maxsize=8)
-def _lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool, still_end: bool) -> CompiledPhase:
+def _lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool, still_end: bool,
+                  still_start: bool) -> CompiledPhase:
     """The compiled lift NLP.
 
     Parameters: duration (s), box_mass (kg), box_start (2,), box_end (2,) (m, relative to
     the ankles); with fixed_start also q0 (14,) and qd0 (14,). still_end: qdd = 0 at the end.
+    still_start (with fixed_start): qdd = 0 at the start and the contact forces there F0
+    (12,, body-plus-box weights): the unload after a stop that ends still (a C2 join).
     """
     pb = PhaseProblem(skel, numerics, planted_map(skel, ("r", "l")))
     start, end = pb.param("box_start", 2), pb.param("box_end", 2)
@@ -70,6 +74,9 @@ def _lift_problem(skel: Skeleton, numerics: Numerics, fixed_start: bool, still_e
         u0, ud0 = pb.independent_at(0)
         pb.equal("start_q", u0 - pb.param("q0", 14)[ind])
         pb.equal("start_qd", ud0 - pb.param("qd0", 14)[ind])
+        if still_start:
+            pb.still_at("start")
+            pb.forces_at("start_forces", pb.param("F0", 12))
     else:
         pb.equal("box_start", hand[0, :].T - start)
         pb.rest_at("start")
@@ -100,6 +107,9 @@ class PhaseOutcome:
     # Task results beyond the motion (the carrying step's box offset, the first step of the
     # start transition...); all but "x" (the solution vector) go into summary.json.
     extra: dict = field(default_factory=dict)
+    # The solved phase this one started from, where a later phase builds its own guess from
+    # it too (the heel-strike step behind a mid-stance step); not in summary.json.
+    source: PhaseOutcome | None = None
 
     def summary(self) -> dict:
         r = self.result
@@ -150,16 +160,22 @@ def solve_lift(
     start_state: tuple[np.ndarray, np.ndarray] | None = None,
     feet_y: float = 0.0,
     still_end: bool = False,
+    start_forces: np.ndarray | None = None,
 ) -> PhaseOutcome:
     """Solve a lift or an unload. Raises SolveFailedError when IPOPT fails; never returns a failed motion.
 
     feet_y: the ankles' y (m); box locations are relative to it. start_state: (q0, qd0),
     each (14,), to start from a previous phase's final state instead of at the box.
     still_end: end with qdd = 0 (the delivery's lift, which the start transition joins C2).
+    start_forces (12,, body-plus-box weights; with start_state at rest): start still on these
+    forces, the previous phase's last (the unload after the mid-stance stop: a C2 join).
     """
     settings.validate(skel)
     box_mass = settings.weight / skel.gravity
-    pb = lift_problem(skel, settings.numerics, start_state is not None, still_end)
+    still_start = start_forces is not None
+    if still_start and start_state is None:
+        raise ValueError("start_forces needs start_state (the state it starts still in)")
+    pb = lift_problem(skel, settings.numerics, start_state is not None, still_end, still_start)
     params = {
         "duration": settings.duration,
         "box_mass": box_mass,
@@ -169,6 +185,8 @@ def solve_lift(
     }
     if start_state is not None:
         params["q0"], params["qd0"] = start_state
+    if still_start:
+        params["F0"] = start_forces
 
     def guess() -> np.ndarray:
         q_end, _ = reach_posture(skel, settings.d2, settings.h2, box_mass)
@@ -179,7 +197,8 @@ def solve_lift(
             q_start = np.asarray(start_state[0], dtype=float)
         return initial_guess(pb, skel, q_start, q_end, box_mass)
 
-    kind = "lift_from_state" if start_state is not None else "lift_still" if still_end else "lift"
+    kind = ("lift_from_still" if still_start else "lift_from_state" if start_state is not None
+            else "lift_still" if still_end else "lift")
     r = solve_from_seed_or_guess(kind, pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)

@@ -472,15 +472,17 @@ class PhaseProblem:
         row = 0 if which == "start" else -1
         self.equal(f"still_{which}", ca.mtimes(ca.DM(self.N2[[row]]), self.C))
 
-    def forces_at_start(self, name: str, values) -> None:
-        """The 12 contact forces at the first sample equal `values` ((12, 1) SX, in
-        body-plus-box weights): the previous phase's last forces (a C2 join). Columns the
-        contact schedule holds at 0 there are left out (their rows would be redundant)."""
+    def forces_at(self, name: str, values, which: str = "start") -> None:
+        """The 12 contact forces at the first ('start') or last ('end') sample equal `values`
+        ((12, 1) SX, in body-plus-box weights): the neighbouring phase's forces there (a C2
+        join). Columns the contact schedule holds at 0 there are left out (their rows would
+        be redundant)."""
+        row = 0 if which == "start" else -1
         sl = self.layout.slices()["F"]
         S = self.num.n_samples
-        fixed = (self.lbx[sl] == self.ubx[sl]).reshape((S, 12), order="F")[0]
+        fixed = (self.lbx[sl] == self.ubx[sl]).reshape((S, 12), order="F")[row]
         keep = [k for k in range(12) if not fixed[k]]
-        self.equal(name, self.F_scaled[0, keep].T - values[keep])
+        self.equal(name, self.F_scaled[row, keep].T - values[keep])
 
     # ------------------------------------------------------------------ solving
     def build(self) -> CompiledPhase:

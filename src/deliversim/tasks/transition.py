@@ -72,6 +72,26 @@ FIRST_STEP_BOUNDS = (0.6, 1.0)
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
 AMD = 0  # MUMPS's AMD ordering (Numerics.seeded_mumps_pivot_order)
 START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's roll-down
+# 'start_mid' (into the mid-stance step, tasks.carry_midstance), in knot intervals of 30
+# (the start then lasts 30 of the step's intervals: its end copies the step's swing):
+#   left    flat [0, 8], swing, heel [16, 18], flat to 22, on its ball to 27, swing to 30
+#   right   flat [0, 16], on its ball to 18, swing, heel [25, 27], flat to 30
+# as people's gait initiation: 0.36 s of double support, a first swing as long as the step's.
+START_MID_INTERVALS = 30
+START_MID_LEFT = [(0, 8, "flat"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"), (22, 27, "pivot"),
+                  (27, 30, "swing")]
+START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 30, "flat")]
+# 'stop_mid' (from the mid-stance step's s = 0, the right foot flat, the left swinging), in
+# knot intervals of 23: the left lands ahead on its heel at a braking step (a design
+# variable, BRAKING_STEP_BOUNDS step lengths), the right pushes off, swings and sets down
+# flat beside it (a swing of 10 intervals: on 7 its knee reached its strength); both feet
+# flat from 17 to 23, where the body is still (u' = u'' = 0), so
+# that the unload can start still on the stop's last forces (a C2 join with no landing in it).
+STOP_MID_INTERVALS = 23
+STOP_MID_LEFT = [(0, 5, "swing"), (5, 7, "heel"), (7, 23, "flat")]
+STOP_MID_RIGHT = [(0, 2, "flat"), (2, 7, "pivot"), (7, 17, "swing"), (17, 23, "flat")]
+BRAKING_STEP_BOUNDS = (0.3, 1.3)
+KINDS = ("start", "start_heel", "start_mid", "stop", "stop_flat", "stop_mid")
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 
 
@@ -84,6 +104,9 @@ def transition_numerics(kind: str) -> Numerics:
     # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
     num = replace(carry_numerics(), max_iter=1500, seeded_mumps_pivot_order=AMD)
+    if kind in ("start_mid", "stop_mid"):
+        n_int = START_MID_INTERVALS if kind == "start_mid" else STOP_MID_INTERVALS
+        return replace(num, n_ctrl=n_int + 3, n_samples=4 * n_int + 1)
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
 
@@ -96,7 +119,10 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     lift's last contact forces in body-plus-box weights: the start begins on them, its upper
     body still, as the lift ends); last box_ceiling (m, the hand's highest height above the
     pelvis point: box_ceiling())."""
-    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind.startswith("start") else 3)
+    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind.startswith("start") or kind == "stop_mid"
+                       else 3)
+    if kind not in KINDS:
+        raise ValueError(f"unknown transition kind {kind!r}; allowed: {', '.join(map(repr, KINDS))}")
     sl = pb.layout.slices()["T"]
     pb.lbx[sl], pb.ubx[sl] = DURATION_BOUNDS
     u0p, du0p = pb.param("u0", 14), pb.param("du0", 14)
@@ -131,6 +157,39 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         )
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
+    elif kind == "start_mid":
+        u1p, du1p, ddu1p = pb.param("u1", 14), pb.param("du1", 14), pb.param("ddu1", 14)
+        L = pb.param("step_length")
+        k = first_step_index(pb)
+        pb.lbx[k], pb.ubx[k] = FIRST_STEP_BOUNDS
+        ahead = ca.DM.zeros(14)
+        ahead[[0, 6, 10]] = 1.0
+        u1p = u1p + pb.extra[3] * L * ahead
+        left_, right_ = (in_fractions(leg, START_MID_INTERVALS) for leg in (START_MID_LEFT, START_MID_RIGHT))
+        left = apply_schedule(pb, "l", left_[:1], u0p[10]) | apply_schedule(pb, "l", left_[1:], u1p[6] - L)
+        right = apply_schedule(pb, "r", right_[:2], u0p[6]) | apply_schedule(pb, "r", right_[2:], u1p[6])
+        # C2 into the mid-stance step: u, u', u'' (all but the pelvis's, which follow from the
+        # root equations) and the forces equal to the step's at s = 0.
+        boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
+        boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
+        body = list(range(3, 14))
+        dd1 = end_second_derivatives(pb)[1]
+        boundary_equal(pb, "end_state_qdd", (dd1 - pb.T**2 * ddu1p)[body], [end_entries(n, j, "dd1") for j in body])
+        pb.forces_at("end_forces", pb.param("F1", 12), "end")
+    elif kind == "stop_mid":
+        k = first_step_index(pb)  # here the braking step
+        pb.lbx[k], pb.ubx[k] = BRAKING_STEP_BOUNDS
+        ahead = u0p[6] + pb.extra[3] * pb.param("step_length")  # where the left lands
+        left_, right_ = (in_fractions(leg, STOP_MID_INTERVALS) for leg in (STOP_MID_LEFT, STOP_MID_RIGHT))
+        left = apply_schedule(pb, "l", left_, ahead)
+        right = apply_schedule(pb, "r", right_[:2], u0p[6]) | apply_schedule(pb, "r", right_[2:], ahead)
+        ddu0p = pb.param("ddu0", 14)
+        body = list(range(3, 14))
+        dd0, dd1 = end_second_derivatives(pb)
+        boundary_equal(pb, "start_state_qdd", (dd0 - pb.T**2 * ddu0p)[body], [end_entries(n, j, "dd0") for j in body])
+        pb.forces_at("start_forces", pb.param("F0", 12), "start")
+        boundary_equal(pb, "end_at_rest", d1, rows("d1"))
+        boundary_equal(pb, "end_still", dd1, rows("dd1"))
     elif kind in ("stop", "stop_flat"):
         right = apply_schedule(pb, "r", [(0.0, 1.0, "flat")], u0p[6])
         # 'stop_flat' starts where a heel landing's roll-down has ended: the left already swings.
@@ -140,8 +199,6 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
             fix_ctrl(pb, pb.coords.names.index(name), [n - 1], 0.0)
         pb.equal("feet_together", u1[10] - u0p[6])
         boundary_equal(pb, "end_at_rest", d1, rows("d1"))
-    else:
-        raise ValueError(f"unknown transition kind {kind!r}; allowed: 'start', 'start_heel', 'stop', 'stop_flat'")
     # Start state last: the schedules above have fixed some of its entries already.
     boundary_equal(pb, "start_state_q", u0 - u0p, rows("q0"))
     boundary_equal(pb, "start_state_qd", d0 - pb.T * du0p, rows("d0"))
@@ -152,7 +209,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         # follows from the root equations (docs/findings/smooth_walking.md, "The at-rest joins").
         upper = [end_entries(n, j, "dd0") for j in UPPER_BODY]
         boundary_equal(pb, "start_still", end_second_derivatives(pb)[0][list(UPPER_BODY)], upper)
-        pb.forces_at_start("start_forces", pb.param("F0", 12))
+        pb.forces_at("start_forces", pb.param("F0", 12))
     hold_box(pb, band=False)
     rel = pb.pos("hand")[:, 1] - pb.pos("pelvis")[:, 1]
     pb.constrain("box_ceiling", rel - pb.param("box_ceiling"), -np.inf, 0.0)
@@ -160,6 +217,11 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
     pb.add_objective(C_DISCOMFORT * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
+
+
+def in_fractions(leg, n_intervals: int) -> list[tuple[float, float, str]]:
+    """A schedule in knot intervals (START_MID_*, STOP_MID_*) in fractions of the phase."""
+    return [(a / n_intervals, b / n_intervals, mode) for a, b, mode in leg]
 
 
 def box_ceiling(m: Motion, row: int) -> float:
