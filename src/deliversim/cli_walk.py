@@ -21,10 +21,10 @@ def _run(args, kind: str) -> int:
     try:
         with reporting(None if args.quiet else kind):
             if kind == "carry":
-                from deliversim.tasks.carry import solve_carry
+                from deliversim.tasks.carry_midstance import solve_step
                 from deliversim.tasks.dense import dense_sequence
 
-                outcome = solve_carry(skel, settings)
+                outcome = solve_step(skel, settings)
                 L = outcome.extra["step_length_m"]
                 motion = dense_sequence([(outcome, k * L, k % 2 == 1, "carry") for k in range(args.steps)])
                 phases = {"carry": outcome.summary()}
@@ -52,7 +52,7 @@ def _run(args, kind: str) -> int:
     return validation_exit(out, args.validate)
 
 
-CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end", "join")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -68,6 +68,7 @@ DELIVER_KEYS = (
     "h3",
     "unload_duration",
     "landing",
+    "join",
 )
 
 
@@ -75,7 +76,7 @@ def add_walk_parsers(sub, add_outputs) -> None:
     """Register `carry` and `deliver` on the subparsers `sub` (add_outputs adds --out etc.);
     both take --config FILE.toml ([carry] or [deliver] table; typed options win)."""
     from deliversim.config import ExplicitStore, add_body_options, register_task_command
-    from deliversim.tasks.carry import LANDINGS, CarrySettings
+    from deliversim.tasks.carry import JOINS, LANDINGS, CarrySettings
     from deliversim.tasks.deliver import DeliverySettings
 
     register_task_command("carry", CarrySettings, CARRY_KEYS)
@@ -102,6 +103,8 @@ def add_walk_parsers(sub, add_outputs) -> None:
         "default 0.2; 0.3 with [numerics] force_rate = torque_rate = 1e-4 is the most human step found)",
         **store,
     )
+    c.add_argument("--join", choices=JOINS, default="heel_strike", help="where a step ends: at heel strike, as in the "
+                   "thesis (default), or at mid-stance, repeating C2 (needs --landing heel)", **store)
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
     c.set_defaults(func=lambda a: _run(a, "carry"))
@@ -137,6 +140,14 @@ def add_walk_parsers(sub, add_outputs) -> None:
         help="the carrying steps' touch-down: flat, as in the thesis (default), or on the heel, rolling down "
         "to flat (the stop then starts from the flat foot; seeds for 80 N at 1.2 m/s: 20-30 s of solving near "
         "them, minutes far from them)",
+        **store,
+    )
+    d.add_argument(
+        "--join",
+        choices=JOINS,
+        default="heel_strike",
+        help="where the walking phases join: at heel strike (default) or, with --landing heel, at mid-stance, "
+        "where every join of the delivery is C2 (accelerations and contact forces continuous)",
         **store,
     )
     d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver], [body]; options win")

@@ -27,10 +27,8 @@ from deliversim.toml_write import dumps_toml
 
 RESOLVED = "resolved_config.toml"
 # Settings fields that are not keys of the task's table: numerics has its own table,
-# leg_length (the hip height the default step follows) comes from the body ([body]), and
-# the carrying step's join is the Python API's and the scripts' until the delivery and
-# the figures use the mid-stance step (tasks.carry_midstance).
-NOT_IN_TABLE = ("numerics", "leg_length", "join")
+# leg_length (the hip height the default step follows) comes from the body ([body]).
+NOT_IN_TABLE = ("numerics", "leg_length")
 # Ranges of the numerics (inclusive): (low, high); the solver cannot work outside them.
 NUMERICS_RANGES = {
     "n_ctrl": (4, 60),  # cubic B-spline: at least 4 control points (rest at both ends)

@@ -335,14 +335,7 @@ def solve_carry(
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
     pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)
     L = settings.length
-    params = {
-        "duration": settings.duration,
-        "box_mass": box_mass,
-        "ankle_y": [0.0, 0.0],
-        "step_length": L,
-        "discomfort_weight": settings.discomfort,
-        "stance_knee_cap": NO_CAP,
-    }
+    params = step_params(settings, box_mass)
     if x0 is not None:
         r = pb.solve(params, x0)
     else:
@@ -392,6 +385,18 @@ def solve_carry(
         "x": r.x,
     }
     return out
+
+
+def step_params(settings: CarrySettings, box_mass: float) -> dict:
+    """A carrying step's parameters (carry_problem, mid_stance_problem), the knee uncapped."""
+    return {
+        "duration": settings.duration,
+        "box_mass": box_mass,
+        "ankle_y": [0.0, 0.0],
+        "step_length": settings.length,
+        "discomfort_weight": settings.discomfort,
+        "stance_knee_cap": NO_CAP,
+    }
 
 
 def _carry_guess(skel: Skeleton, pb: CompiledPhase, L: float, box_mass: float) -> np.ndarray:

@@ -27,13 +27,13 @@ from deliversim.motion.bspline import basis, fit
 from deliversim.tasks.carry import (
     HEEL_ROCKER_END,
     LEG_DOFS,
-    NO_CAP,
     PELVIS_ROCK,
     TRUNK_ROCK,
     CarrySettings,
     hold_box,
     limit_pelvis_tilt,
     solve_carry,
+    step_params,
     to_walking_motion,
     walking_phase,
 )
@@ -52,6 +52,7 @@ from deliversim.tasks.gait import (
 )
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.problem import CompiledPhase
+from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import Numerics
 
 HALF = 0.5  # the shift from the heel-strike step: the left lands at s = HALF
@@ -138,30 +139,38 @@ def shifted_half_a_step(heel_strike: PhaseOutcome, pb: CompiledPhase, step_lengt
 def solve_mid_stance(
     skel: Skeleton, settings: CarrySettings, exclude_seeds: tuple[str, ...] = (), x0: np.ndarray | None = None
 ) -> PhaseOutcome:
-    """Solve the mid-stance step from the heel-strike step with the same inputs (from x0, a
-    guess of that step, or from the seeds) shifted half a step; raises SolveFailedError
+    """Solve the mid-stance step: from the stored seeds ('carry_mid'), else from the
+    heel-strike step with the same inputs (from x0, a guess of that step, or from its seeds)
+    shifted half a step, which the outcome then keeps as its source; raises SolveFailedError
     when IPOPT fails."""
-    return mid_stance_from(skel, settings, solve_carry(skel, replace(settings, join="heel_strike"), x0, exclude_seeds))
-
-
-def mid_stance_from(skel: Skeleton, settings: CarrySettings, heel_strike: PhaseOutcome) -> PhaseOutcome:
-    """The mid-stance step solved from `heel_strike` (the heel-strike step of the same
-    inputs) shifted half a step; the outcome's source is that step."""
+    settings.validate()
     pb = mid_stance_problem(skel, settings.numerics)
-    params = heel_strike.params | {"stance_knee_cap": NO_CAP}
-    r = pb.solve(params, shifted_half_a_step(heel_strike, pb, settings.length), start="the heel-strike step shifted")
+    box_mass = settings.weight / skel.gravity
+    params = step_params(settings, box_mass)
+    heel_strike = []
+
+    def from_heel_strike():
+        heel_strike.append(solve_carry(skel, replace(settings, join="heel_strike"), x0, exclude_seeds))
+        return shifted_half_a_step(heel_strike[0], pb, settings.length)
+
+    if x0 is None:
+        r = solve_from_seed_or_guess("carry_mid", pb, params, from_heel_strike, exclude_seeds)
+    else:
+        r = pb.solve(params, from_heel_strike(), start="the heel-strike step shifted")
     if not r.success:
         raise SolveFailedError("carry", r)
-    box_mass = params["box_mass"]
-    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry", pb, params)
+    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry_mid", pb, params)
     ex = r.x[pb.layout.slices()["extra"]]
-    out.extra = heel_strike.extra | {
+    out.extra = {
         "box_offset_m": [float(v) for v in ex[:2]],
         "box_angle_rad": float(ex[2]),
+        "step_length_m": settings.length,
+        "speed_m_s": settings.speed,
+        "landing": settings.landing,
         "x": r.x,
         "join": "mid_stance",
     }
-    out.source = heel_strike
+    out.source = heel_strike[0] if heel_strike else None
     return out
 
 

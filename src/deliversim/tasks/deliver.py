@@ -334,14 +334,14 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     """Transition 1 into the mid-stance step ('start_mid', C2 at both ends): from the seeds,
     else from the heel start into the heel-strike step (mid.source) and that step's first
     half (deliver_mid.start_mid_guess)."""
-    heel_strike = mid.source
-    L = mid.extra["step_length_m"]
     heel = replace(settings, join="heel_strike")
-    params = deliver_mid.start_mid_params(skel, start_params(skel, heel, lift, heel_strike), mid,
+    L = mid.extra["step_length_m"]
+    params = deliver_mid.start_mid_params(skel, start_params(skel, heel, lift, mid), mid,
                                           _carry_frame_shift(skel, mid, 0.0))
     pb = transition_problem(skel, transition_numerics("start_mid"), "start_mid")
 
     def guess():
+        heel_strike = mid.source or solve_carry(skel, heel.carry())
         t_heel, shift = _start_transition(skel, heel, lift, heel_strike)
         return deliver_mid.start_mid_guess(pb, t_heel, heel_strike, shift)
 

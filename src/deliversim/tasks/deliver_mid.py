@@ -65,8 +65,8 @@ def start_mid_guess(pb: CompiledPhase, start_heel: PhaseOutcome, heel_strike: Ph
     n0 = START_HEEL_INTERVALS
     old = [0.0, START_LEFT[0] * n0, START_LEFT[1] * n0, (START_LEFT[1] + START_HEEL_ROLL) * n0, n0,
            n0 + HALF * STEP_INTERVALS]
-    new = [0, START_MID_LEFT[0][1], START_MID_LEFT[1][1], START_MID_LEFT[2][1], START_MID_RIGHT[2][1],
-           START_MID_INTERVALS]
+    lift_off, land, flat = (START_MID_LEFT[k][1] for k in (1, 2, 3))
+    new = [0, lift_off, land, flat, START_MID_RIGHT[2][1], START_MID_INTERVALS]
     sl, hl = start_heel.problem.layout, heel_strike.problem.layout
     sv, hv = sl.unpack(start_heel.result.x), hl.unpack(heel_strike.extra["x"])
     k = _warp(np.linspace(0, START_MID_INTERVALS, 601), new, old)

@@ -74,12 +74,13 @@ AMD = 0  # MUMPS's AMD ordering (Numerics.seeded_mumps_pivot_order)
 START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's roll-down
 # 'start_mid' (into the mid-stance step, tasks.carry_midstance), in knot intervals of 30
 # (the start then lasts 30 of the step's intervals: its end copies the step's swing):
-#   left    flat [0, 8], swing, heel [16, 18], flat to 22, on its ball to 27, swing to 30
+#   left    flat [0, 6], on its ball to 8, swing, heel [16, 18], flat to 22, on its ball to 27, swing to 30
 #   right   flat [0, 16], on its ball to 18, swing, heel [25, 27], flat to 30
-# as people's gait initiation: 0.36 s of double support, a first swing as long as the step's.
+# as people's gait initiation: 0.36 s of double support, the heel rising first, a first swing
+# as long as the step's (lifted off flat, the foot was snatched up: 1.6 weights on the other).
 START_MID_INTERVALS = 30
-START_MID_LEFT = [(0, 8, "flat"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"), (22, 27, "pivot"),
-                  (27, 30, "swing")]
+START_MID_LEFT = [(0, 6, "flat"), (6, 8, "pivot"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"),
+                  (22, 27, "pivot"), (27, 30, "swing")]
 START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 30, "flat")]
 # 'stop_mid' (from the mid-stance step's s = 0, the right foot flat, the left swinging), in
 # knot intervals of 23: the left lands ahead on its heel at a braking step (a design
@@ -166,7 +167,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         ahead[[0, 6, 10]] = 1.0
         u1p = u1p + pb.extra[3] * L * ahead
         left_, right_ = (in_fractions(leg, START_MID_INTERVALS) for leg in (START_MID_LEFT, START_MID_RIGHT))
-        left = apply_schedule(pb, "l", left_[:1], u0p[10]) | apply_schedule(pb, "l", left_[1:], u1p[6] - L)
+        left = apply_schedule(pb, "l", left_[:2], u0p[10]) | apply_schedule(pb, "l", left_[2:], u1p[6] - L)
         right = apply_schedule(pb, "r", right_[:2], u0p[6]) | apply_schedule(pb, "r", right_[2:], u1p[6])
         # C2 into the mid-stance step: u, u', u'' (all but the pelvis's, which follow from the
         # root equations) and the forces equal to the step's at s = 0.

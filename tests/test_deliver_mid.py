@@ -1,0 +1,107 @@
+"""The delivery joined at mid-stance (DeliverySettings(landing='heel', join='mid_stance')):
+every join C2 (issue 15, item 3), the transitions off their torque limits and the spine
+headline the lift's or the unload's (item 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from deliversim.ergonomics.summary import ergonomic_summary, spine_stats
+from deliversim.tasks.coordinates import foot_space_of
+from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
+from deliversim.tasks.dense import evaluate_phase, uniform_times
+from deliversim.tasks.transition import (
+    BRAKING_STEP_BOUNDS,
+    START_MID_INTERVALS,
+    START_MID_LEFT,
+    STOP_MID_INTERVALS,
+    STOP_MID_RIGHT,
+)
+
+SETTINGS = DeliverySettings(landing="heel", join="mid_stance")
+
+
+@pytest.fixture(scope="module")
+def mid_delivery(skeleton):
+    return solve_delivery(skeleton, SETTINGS)
+
+
+def test_every_phase_converges_on_the_mid_stance_kinds(mid_delivery):
+    assert list(mid_delivery.phases) == list(PHASES)
+    for name, o in mid_delivery.phases.items():
+        assert o.result.success and o.result.max_violation <= 1e-6, (name, o.result.status)
+    kinds = [mid_delivery.phases[p].seed_kind for p in PHASES]
+    assert kinds == ["lift_still", "transition_start_mid", "carry_mid", "transition_stop_mid", "lift_from_still"]
+
+
+def test_every_join_is_c2(mid_delivery):
+    """q, qd, qdd within 1e-6 and the contact forces within 1e-6 body-plus-box weights at all
+    five joins (item 3 asks 1e-6 and 1 %), so the torques do not jump either."""
+    b = mid_delivery.boundaries
+    assert [(x["from"], x["to"]) for x in b] == [("lift", "transition_1"), ("transition_1", "carry"),
+                                                 ("carry", "carry"), ("carry", "transition_2"),
+                                                 ("transition_2", "unload")]
+    for x in b:
+        assert x["q"] <= 1e-6 and x["qd"] <= 1e-6 and x["qdd"] <= 1e-6, x
+        assert x["force_bw"] <= 1e-6 and x["tau"] <= 1e-3, x  # weights, N m
+
+
+def test_the_dense_output_runs_on_through_the_joins(mid_delivery):
+    """At 1 kHz across each join the torques and forces change no more from one row to the
+    next than inside the phases around it: nothing happens between the samples there."""
+    m = mid_delivery.dense_motion(1000.0)
+    k = np.flatnonzero(m.phase[1:] != m.phase[:-1])  # the row before each change of phase
+    assert len(k) == 4  # the step -> step join keeps the name 'carry'
+    dtau = np.abs(np.diff(m.tau[:, 3:], axis=0)).max(axis=1)
+    df = np.abs(np.diff(m.f_contact, axis=0)).max(axis=1)
+    for i in k:
+        around = slice(max(i - 40, 0), i + 40)
+        assert dtau[i] <= dtau[around].max() + 1e-9 and dtau[i] <= 5.0, (m.time[i], dtau[i])  # N m per ms
+        assert df[i] <= 30.0, (m.time[i], df[i])  # N per ms
+
+
+def test_the_stop_brakes_on_a_step_and_ends_still_with_both_feet_down(mid_delivery, skeleton):
+    stop = mid_delivery.phases["transition_2"]
+    lo, hi = BRAKING_STEP_BOUNDS
+    assert lo <= stop.extra["braking_step"] <= hi
+    m = stop.motion
+    assert np.abs(m.qd[-1]).max() <= 1e-6 and np.abs(m.qdd[-1]).max() <= 1e-6
+    w = (skeleton.total_mass + m.box_mass[-1]) * skeleton.gravity
+    fz = m.f_contact[-1, 1::2]
+    assert fz[:3].sum() > 0.2 * w and fz[3:].sum() > 0.2 * w  # both feet carry the body at the end
+    # the right sets down with no force and loads from there (continuous forces)
+    lift, down = (round(STOP_MID_RIGHT[k][0] / STOP_MID_INTERVALS * (len(m.time) - 1)) for k in (2, 3))
+    right = m.f_contact[:, 1:6:2].sum(axis=1)
+    assert np.all(right[lift : down + 1] <= 1e-6) and right[down + 4] > 0.05 * w
+
+
+def test_no_joint_at_its_limit_and_the_spine_headline_is_the_lifts(mid_delivery):
+    """Item 6 at the defaults: no joint reaches its torque limit anywhere (the heel start and
+    stop had the hips and knees at 100 %), and the delivery's spine peak is the lift's or
+    the unload's within 5 %."""
+    m = mid_delivery.dense_motion()
+    e = ergonomic_summary(m)
+    assert e["headline"]["at_limit"] == {}
+    assert e["headline"]["max_peak_share"] < 0.95
+    task = max(e["phases"][p]["spine"]["peak_abs_Nm"] for p in ("lift", "unload"))
+    assert e["headline"]["spine_peak_Nm"] == pytest.approx(task, rel=0.05)
+    for p in ("transition_1", "carry", "transition_2"):
+        assert e["phases"][p]["spine"]["peak_abs_Nm"] < 0.9 * task, p
+
+
+def test_the_start_lifts_its_first_foot_heel_first_and_softly(mid_delivery, skeleton):
+    """Gait initiation: the heel of the first swing foot rises before its toes leave (a
+    pivot on the ball), and the stance foot's vertical force stays below 1.4 body-plus-box
+    weights (lifted off flat, the foot was snatched up: 1.6)."""
+    start = mid_delivery.phases["transition_1"]
+    m = evaluate_phase(start, uniform_times(start.result.duration, 1000.0))
+    w = (skeleton.total_mass + m.box_mass[0]) * skeleton.gravity
+    fz = m.f_contact[:, 1::2]
+    assert fz[:, :3].sum(axis=1).max() < 1.4 * w and fz[:, 3:].sum(axis=1).max() < 1.4 * w
+    assert spine_stats(m)["peak_abs_Nm"] < 150.0  # N m; the lift's is 210
+    heel_off, lift_off = (START_MID_LEFT[1][k] / START_MID_INTERVALS for k in (0, 1))
+    t = start.result.duration * np.array([lift_off - 1e-3, heel_off - 0.02])
+    u = np.array([foot_space_of(skeleton, q)[0] for q in evaluate_phase(start, t).q])
+    assert u[0, 12] > np.radians(5) and abs(u[0, 11]) <= 1e-9  # on its ball, the heel up
+    assert abs(u[1, 12]) <= 1e-9  # flat before heel-off
