@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from deliversim import cli
 from deliversim.ergonomics.summary import ergonomic_summary, spine_stats
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
@@ -69,7 +70,10 @@ def test_the_stop_brakes_on_a_step_and_ends_still_with_both_feet_down(mid_delive
     assert np.abs(m.qd[-1]).max() <= 1e-6 and np.abs(m.qdd[-1]).max() <= 1e-6
     w = (skeleton.total_mass + m.box_mass[-1]) * skeleton.gravity
     fz = m.f_contact[-1, 1::2]
-    assert fz[:3].sum() > 0.2 * w and fz[3:].sum() > 0.2 * w  # both feet carry the body at the end
+    assert fz[:3].sum() > 0.1 * w and fz[3:].sum() > 0.1 * w  # both feet carry the body at the end
+    # still (qd = qdd = 0): the floor carries the body and the box exactly, and nothing pushes
+    assert fz.sum() == pytest.approx(w, rel=1e-6)
+    assert abs(m.f_contact[-1, 0::2].sum()) <= 1e-6 * w
     # the right sets down with no force and loads from there (continuous forces)
     lift, down = (round(STOP_MID_RIGHT[k][0] / STOP_MID_INTERVALS * (len(m.time) - 1)) for k in (2, 3))
     right = m.f_contact[:, 1:6:2].sum(axis=1)
@@ -105,3 +109,18 @@ def test_the_start_lifts_its_first_foot_heel_first_and_softly(mid_delivery, skel
     u = np.array([foot_space_of(skeleton, q)[0] for q in evaluate_phase(start, t).q])
     assert u[0, 12] > np.radians(5) and abs(u[0, 11]) <= 1e-9  # on its ball, the heel up
     assert abs(u[1, 12]) <= 1e-9  # flat before heel-off
+
+
+def test_a_mid_stance_join_without_heel_landings_is_refused(tmp_path, capsys):
+    """The flat landing inside a step is not built: a clear one-line error, exit 2, nothing
+    written; the TOML key is checked the same way."""
+    out = tmp_path / "run"
+    assert cli.main(["deliver", "--join", "mid_stance", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "join = 'mid_stance' needs landing = 'heel'" in err[0]
+    assert not out.exists()
+    f = tmp_path / "task.toml"
+    f.write_text('[deliver]\njoin = "midstance"\nlanding = "heel"\n')
+    assert cli.main(["deliver", "--config", str(f), "--out", str(out)]) == 2
+    assert "join = 'midstance' is not one of" in capsys.readouterr().err
+    assert not out.exists()

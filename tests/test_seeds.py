@@ -8,12 +8,14 @@ import pytest
 
 from deliversim.tasks import seeds
 from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
+from deliversim.tasks.carry_midstance import mid_stance_problem
 from deliversim.tasks.lift import lift_problem, solve_lift
 from deliversim.tasks.settings import LiftSettings, Numerics
 from deliversim.tasks.transition import transition_numerics, transition_problem
 
-KINDS = ("lift", "lift_still", "lift_from_state", "carry", "transition_start", "transition_stop",
-         "transition_start_heel", "transition_stop_flat")
+KINDS = ("lift", "lift_still", "lift_from_state", "lift_from_still", "carry", "carry_mid", "transition_start",
+         "transition_stop", "transition_start_heel", "transition_stop_flat", "transition_start_mid",
+         "transition_stop_mid")
 
 
 def _problem(skel, kind):
@@ -21,13 +23,20 @@ def _problem(skel, kind):
         "lift": lambda: lift_problem(skel, Numerics(), False),
         "lift_still": lambda: lift_problem(skel, Numerics(), False, True),
         "lift_from_state": lambda: lift_problem(skel, Numerics(), True),
+        "lift_from_still": lambda: lift_problem(skel, Numerics(), True, False, True),
+        "carry_mid": lambda: mid_stance_problem(skel, CarrySettings().numerics),
         "carry": lambda: carry_problem(skel, CarrySettings().numerics),
         "transition_start": lambda: transition_problem(skel, transition_numerics("start"), "start"),
         "transition_stop": lambda: transition_problem(skel, transition_numerics("stop"), "stop"),
         "transition_start_heel": lambda: transition_problem(skel, transition_numerics("start_heel"), "start_heel"),
         "transition_stop_flat": lambda: transition_problem(skel, transition_numerics("stop_flat"), "stop_flat"),
+        "transition_start_mid": lambda: transition_problem(skel, transition_numerics("start_mid"), "start_mid"),
+        "transition_stop_mid": lambda: transition_problem(skel, transition_numerics("stop_mid"), "stop_mid"),
     }[kind]()
 
+
+HEEL_ROLLING = ("carry_mid", "transition_start_mid", "transition_stop_mid")
+ACCEPTABLE_ITER = 15  # IPOPT's acceptable_iter (its default)
 
 # Every seed's structure is checked; every RESOLVE_EVERY-th one (and its default case) is
 # re-solved in the fast suite (the start's 24 took 115 s), all of them in the slow one.
@@ -57,7 +66,11 @@ def _check_seeds(skeleton, kind: str, every: int) -> None:
     for s in [s for k, s in enumerate(lib) if k % every == 0 or s.name.endswith(default)]:
         r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
         assert r.success, (s.name, r.status)
-        assert r.iterations <= 10, (s.name, r.iterations)
+        # A step rolling on its heel inside the phase can stop on IPOPT's acceptable exit,
+        # which takes ACCEPTABLE_ITER iterations at the same point (its heel-pad rows meet at
+        # a degenerate vertex: docs/findings/seeds.md); every other seed converges at once.
+        acceptable = kind in HEEL_ROLLING and r.status == "Solved_To_Acceptable_Level"
+        assert r.iterations <= (ACCEPTABLE_ITER if acceptable else 10), (s.name, r.status, r.iterations)
         # Same point: the joint profiles (control points) and the objective (force splits
         # and bound-active toe pitches have nearly flat directions: ~1e-4 moves).
         C = pb.layout.unpack(r.x)["C"]

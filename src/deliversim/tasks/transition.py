@@ -85,12 +85,12 @@ START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 2
 # 'stop_mid' (from the mid-stance step's s = 0, the right foot flat, the left swinging), in
 # knot intervals of 23: the left lands ahead on its heel at a braking step (a design
 # variable, BRAKING_STEP_BOUNDS step lengths), the right pushes off, swings and sets down
-# flat beside it (a swing of 10 intervals: on 7 its knee reached its strength); both feet
-# flat from 17 to 23, where the body is still (u' = u'' = 0), so
+# on its heel beside it (a swing of 10 intervals: on 7 its knee reached its strength; set
+# down flat, the stop cost 31 % more); both feet flat from 19 to 23, where the body is still (u' = u'' = 0), so
 # that the unload can start still on the stop's last forces (a C2 join with no landing in it).
 STOP_MID_INTERVALS = 23
 STOP_MID_LEFT = [(0, 5, "swing"), (5, 7, "heel"), (7, 23, "flat")]
-STOP_MID_RIGHT = [(0, 2, "flat"), (2, 7, "pivot"), (7, 17, "swing"), (17, 23, "flat")]
+STOP_MID_RIGHT = [(0, 2, "flat"), (2, 7, "pivot"), (7, 17, "swing"), (17, 19, "heel"), (19, 23, "flat")]
 BRAKING_STEP_BOUNDS = (0.3, 1.3)
 KINDS = ("start", "start_heel", "start_mid", "stop", "stop_flat", "stop_mid")
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
