@@ -65,6 +65,7 @@ LANDINGS = ("flat", "heel")  # the thesis's flat touch-down; on the heel, toes u
 # Where one step ends and the next begins: at heel strike (the thesis's) or at mid-stance,
 # where no foot lands and the join is C2 (tasks.carry_midstance; heel landing only for now)
 JOINS = ("heel_strike", "mid_stance")
+MID_STANCE_ROCKER_MAX = 0.4  # a mid-stance step lands at 0.5 and is flat by 0.5 + rocker_end < 1
 # Constraint samples of a step (and of the stop): 4 per knot interval, the root residual
 # between them within ~3 % of the weight; 2 gave up to 11 % (docs/findings/smooth_walking.md)
 CARRY_SAMPLES = 41
@@ -175,6 +176,10 @@ class CarrySettings:
             raise UsageError(f"join = {self.join!r} is not one of {', '.join(JOINS)}")
         if self.join == "mid_stance" and self.landing != "heel":
             raise UsageError("join = 'mid_stance' needs landing = 'heel' (the flat landing inside a step is not built)")
+        if self.join == "mid_stance" and self.rocker_end > MID_STANCE_ROCKER_MAX + 1e-9:
+            raise UsageError(f"rocker_end = {self.rocker_end:g} with join = 'mid_stance' must be at most "
+                             f"{MID_STANCE_ROCKER_MAX:g}: the heel lands half-way through the step and must be flat "
+                             "before the step ends")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(

@@ -61,14 +61,20 @@ STANCE_HEEL_OFF, STANCE_LIFT_OFF = 0.2, 0.7  # the right foot's events (0.7 and 
 REPEATED_ACCELERATIONS = (3, 4, 6, 7, 8, 9, 10, 11, 12, 13)
 
 
-@lru_cache(maxsize=2)
-def mid_stance_problem(skel: Skeleton, numerics: Numerics) -> CompiledPhase:
-    """The compiled mid-stance step. Parameters as the heel-strike step's (tasks.carry:
+def mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
+    """The compiled mid-stance step (_mid_stance_problem, built once however it is called)."""
+    return _mid_stance_problem(skel, numerics, float(rocker_end))
+
+
+@lru_cache(maxsize=4)
+def _mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float) -> CompiledPhase:
+    """The compiled mid-stance step, its heel rolling down over rocker_end of a step from the
+    landing (CarrySettings.rocker_end). Parameters as the heel-strike step's (tasks.carry:
     duration, box_mass, ankle_y, step_length, discomfort_weight, stance_knee_cap: a bound on
     the stance knees' flexion while the foot is down, NO_CAP when solving)."""
     pb = walking_phase(skel, numerics)
     L = pb.param("step_length")
-    rocker_end = HALF + HEEL_ROCKER_END
+    rocker_end = HALF + rocker_end
     right = apply_schedule(
         pb, "r", [(0.0, STANCE_HEEL_OFF, "flat"), (STANCE_HEEL_OFF, STANCE_LIFT_OFF, "pivot"),
                   (STANCE_LIFT_OFF, 1.0, "swing")], 0.0)  # fmt: skip
@@ -144,7 +150,7 @@ def solve_mid_stance(
     shifted half a step, which the outcome then keeps as its source; raises SolveFailedError
     when IPOPT fails."""
     settings.validate()
-    pb = mid_stance_problem(skel, settings.numerics)
+    pb = mid_stance_problem(skel, settings.numerics, settings.rocker_end)
     box_mass = settings.weight / skel.gravity
     params = step_params(settings, box_mass)
     heel_strike = []
