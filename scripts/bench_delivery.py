@@ -1,12 +1,14 @@
 """Whole-delivery solve time, all phases, against the motion's duration (build apart).
 
-    .venv/bin/python scripts/bench_delivery.py [--cold]
+    .venv/bin/python scripts/bench_delivery.py [--cold] [--join mid_stance]
 
 Cases: the thesis defaults (80 N, 1.2 m/s, 2 steps), whose phases start from their own
 stored seeds (deliversim.tasks.seeds), and OFF_GRID, inputs between the seeds of the grid
 (80-160 N by 20 N, 1.0-1.4 m/s by 0.1 m/s: scripts/make_seeds.py), solved from blends of
 the seeds around them. --cold adds the defaults with the seeds off (every phase from its
-automatic guess). Target (issue 4): solve time below the duration of the motion. The solve
+automatic guess). --join mid_stance: the same cases for the delivery joined at
+mid-stance (heel landings, every join C2; seeds: scripts/make_seeds.py --mid).
+Target (issue 4): solve time below the duration of the motion. The solve
 time is the wall clock of solve_delivery with its phases built, independent phases
 solving two at a time (deliversim.tasks.threads; DELIVERSIM_THREADS=1 for one at a time).
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from dataclasses import replace
 
 from deliversim import load_skeleton
 from deliversim.tasks import seeds
@@ -56,12 +59,15 @@ def run(skel, label: str, settings: DeliverySettings) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cold", action="store_true", help="also solve the defaults with the seeds off")
+    ap.add_argument("--join", choices=("heel_strike", "mid_stance"), default="heel_strike",
+                    help="mid_stance: the delivery joined at mid-stance (with heel landings)")
     args = ap.parse_args()
     skel = load_skeleton()
-    print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs")
-    run(skel, "defaults (80 N, 1.2 m/s, 2 steps), seeded", DeliverySettings())
+    base = DeliverySettings(landing="heel", join="mid_stance") if args.join == "mid_stance" else DeliverySettings()
+    print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs; join {args.join}")
+    run(skel, "defaults (80 N, 1.2 m/s, 2 steps), seeded", base)
     ratios = [
-        run(skel, f"{w:g} N, {v:g} m/s, 2 steps, between the seeds", DeliverySettings(weight=w, speed=v))
+        run(skel, f"{w:g} N, {v:g} m/s, 2 steps, between the seeds", replace(base, weight=w, speed=v))
         for w, v in OFF_GRID
     ]
     met = sum(r < 1 for r in ratios)
@@ -69,7 +75,7 @@ def main() -> None:
     print(f"\nbetween the seeds: solve / motion {span}; target met in {met} of {len(ratios)}")
     if args.cold:
         os.environ[seeds.ENV_SWITCH] = "0"
-        run(skel, "defaults, cold (seeds off)", DeliverySettings())
+        run(skel, "defaults, cold (seeds off)", base)
 
 
 if __name__ == "__main__":

@@ -17,13 +17,15 @@ seeds that a re-solve still moves (a flat optimum) and stores where that ends. -
 KIND, after a change of a phase's number of samples only: each stored seed of KIND (e.g.
 transition_start) resampled to the current grid (the same splines, the forces
 interpolated), solved there and stored. --heel only solves the heel-landing deliveries
-(HEEL_DELIVERIES) and stores their transitions.
+(HEEL_DELIVERIES) and stores their transitions; --mid only the deliveries joined at
+mid-stance (MID_DELIVERIES: the grid again) and stores their transitions, steps and unloads.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -60,6 +62,9 @@ DELIVERIES += [(f"{w:g}N_1.4", DeliverySettings(weight=w, speed=1.4)) for w in B
 # (the heel-landing start and the stop from the flat foot; the step and the unload solve from
 # the flat ones' seeds in seconds).
 HEEL_DELIVERIES = [("80N_1.2", DeliverySettings(landing="heel"))]
+# The deliveries joined at mid-stance (`deliver --landing heel --join mid_stance`), the same
+# grid: their transitions, mid-stance step and unload (which starts on the stop's forces).
+MID_DELIVERIES = [(case, replace(st, landing="heel", join="mid_stance")) for case, st in DELIVERIES]
 
 
 POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations (tests/test_seeds.py: 10)
@@ -219,6 +224,7 @@ def main() -> None:
                     help="only re-solve these deliveries of the grid (comma-separated, e.g. 80N_1.2) from the "
                          "stored seeds and store their phases (after --resample: the chain made consistent)")
     ap.add_argument("--heel", action="store_true", help="only the heel-landing deliveries (HEEL_DELIVERIES)")
+    ap.add_argument("--mid", action="store_true", help="only the deliveries joined at mid-stance (MID_DELIVERIES)")
     ap.add_argument("--part", default="1/1", metavar="I/N",
                     help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
@@ -234,6 +240,9 @@ def main() -> None:
         return
     if args.heel:
         solve_deliveries(skel, HEEL_DELIVERIES, ("transition_1", "transition_2"))
+        return
+    if args.mid:
+        solve_deliveries(skel, MID_DELIVERIES)
         return
     if args.deliveries:
         wanted = args.deliveries.split(",")
@@ -257,6 +266,7 @@ def main() -> None:
         store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
     solve_deliveries(skel, DELIVERIES)
     solve_deliveries(skel, HEEL_DELIVERIES, ("transition_1", "transition_2"))
+    solve_deliveries(skel, MID_DELIVERIES)
     print(f"done in {time.perf_counter() - t0:.0f} s")
 
 
@@ -270,9 +280,9 @@ def solve_deliveries(skel, deliveries, phases=("transition_1", "carry", "transit
             print(f"  delivery {case}: {e}")
             continue
         for name in phases:
-            if name != "carry" or case not in carried:
+            if out.phases[name].seed_kind != "carry" or case not in carried:  # those are CARRY_CASES's
                 store(out.phases[name], case)
-        if settings.speed == GRID_SPEEDS[0] and "carry" in phases:
+        if settings.speed == GRID_SPEEDS[0] and "carry" in phases and settings.join == "heel_strike":
             store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
 
 

@@ -1,6 +1,6 @@
 """The delivery joined at mid-stance (DeliverySettings(landing='heel', join='mid_stance')):
-every join C2 (issue 15, item 3), the transitions off their torque limits and the spine
-headline the lift's or the unload's (item 6)."""
+every join C2 (issue 15, item 3); its dense output, torque shares and spine headline
+(item 6) are checked with the default delivery's in tests/test_dense.py."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from deliversim import cli
-from deliversim.ergonomics.summary import ergonomic_summary, spine_stats
+from deliversim.ergonomics.summary import spine_stats
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
 from deliversim.tasks.dense import evaluate_phase, uniform_times
@@ -78,20 +78,6 @@ def test_the_stop_brakes_on_a_step_and_ends_still_with_both_feet_down(mid_delive
     lift, down = (round(STOP_MID_RIGHT[k][0] / STOP_MID_INTERVALS * (len(m.time) - 1)) for k in (2, 3))
     right = m.f_contact[:, 1:6:2].sum(axis=1)
     assert np.all(right[lift : down + 1] <= 1e-6) and right[down + 4] > 1.0  # N: loading
-
-
-def test_no_joint_at_its_limit_and_the_spine_headline_is_the_lifts(mid_delivery):
-    """Item 6 at the defaults: no joint reaches its torque limit anywhere (the heel start and
-    stop had the hips and knees at 100 %), and the delivery's spine peak is the lift's or
-    the unload's within 5 %."""
-    m = mid_delivery.dense_motion()
-    e = ergonomic_summary(m)
-    assert e["headline"]["at_limit"] == {}
-    assert e["headline"]["max_peak_share"] < 0.95
-    task = max(e["phases"][p]["spine"]["peak_abs_Nm"] for p in ("lift", "unload"))
-    assert e["headline"]["spine_peak_Nm"] == pytest.approx(task, rel=0.05)
-    for p in ("transition_1", "carry", "transition_2"):
-        assert e["phases"][p]["spine"]["peak_abs_Nm"] < 0.9 * task, p
 
 
 def test_the_start_lifts_its_first_foot_heel_first_and_softly(mid_delivery, skeleton):

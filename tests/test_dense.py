@@ -16,9 +16,11 @@ from deliversim.tasks.settings import Numerics
 from deliversim.tasks.transition import transition_numerics
 
 
-@pytest.fixture(scope="module")
-def delivery(skeleton):
-    return solve_delivery(skeleton, DeliverySettings())
+@pytest.fixture(scope="module", params=["heel_strike", "mid_stance"])
+def delivery(skeleton, request):
+    """The default delivery and the one joined at mid-stance (every join C2)."""
+    mid = DeliverySettings(landing="heel", join="mid_stance")
+    return solve_delivery(skeleton, mid if request.param == "mid_stance" else DeliverySettings())
 
 
 @pytest.fixture(scope="module")

@@ -78,3 +78,25 @@ def test_the_stride_starts_at_heel_strike_when_rows_miss_it(step):
     for key, _, unit in PANELS:
         tol = 0.5 if unit == "deg" else 0.0025 * slope
         np.testing.assert_allclose(shifted[key][inner], aligned[key][inner], atol=tol, err_msg=key)
+
+
+def test_a_step_joined_at_mid_stance_starts_its_cycle_at_the_landing_inside_it(skeleton, step):
+    """A mid-stance step (tasks.carry_midstance) lands its left foot half-way through: the
+    cycle starts there, the left leg's, and is the same gait as the heel-strike step's
+    played from its landing (two steps of each, 1 kHz)."""
+    from deliversim.tasks.carry_midstance import solve_mid_stance
+
+    settings = CarrySettings(landing="heel", join="mid_stance")
+    mid = solve_mid_stance(skeleton, settings)
+    L, T = mid.extra["step_length_m"], mid.result.duration
+    motion = dense_sequence([(mid, k * L, k % 2 == 1, "carry") for k in range(2)], rate=1000.0)
+    s = stride(motion, T)
+    assert s["side"] == "l"
+    assert s["vgrf"][0] < 0.01 and s["vgrf"][s["cycle_percent"] <= 40].max() > 1.0
+    assert np.all(s["vgrf"][(s["cycle_percent"] > 62) & (s["cycle_percent"] < 98)] == 0.0)
+    heel = solve_carry(skeleton, CarrySettings(landing="heel"))
+    ref = stride(dense_sequence([(heel, k * L, k % 2 == 1, "carry") for k in range(2)], rate=1000.0), T)
+    # the same landing, rolling and push-off: the knee within a few degrees (the two steps
+    # differ by their joins' rows only: docs/findings/smooth_walking.md, "Joins at mid-stance")
+    assert np.abs(s["knee_flexion"] - ref["knee_flexion"]).max() < 12.0
+    assert stride(dense_sequence([(mid, 0.0, False, "carry")], rate=1000.0), T) is None  # half a step after it

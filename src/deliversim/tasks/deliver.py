@@ -320,7 +320,7 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
 
     guess = coarse_first(tpb, build_coarse, params, balanced, first_solves)
     if kind == "start_heel":
-        guess = _flat_start_primal(skel, params, guess)
+        guess = _flat_start_primal(skel, settings, lift, params)
     t1, x = _solve_transition(skel, kind, params, guess, "transition_1")
     if first_solves:
         n = min(coarse.n_samples, tpb.layout.n_samples)
@@ -351,13 +351,21 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     return t1, _carry_frame_shift(skel, mid, first)
 
 
-def _flat_start_primal(skel, params: dict, otherwise):
+def _flat_start_primal(skel, settings, lift: PhaseOutcome, params: dict):
     """A guess() for the heel-landing start: the primal point of the nearest stored flat
     start (the same layout; from the kinematic guess it ended infeasible, from the flat
-    seed's multipliers on a poor optimum: docs/findings/carrying.md), else otherwise()."""
+    seed's multipliers on a poor optimum: docs/findings/carrying.md), else (no seeds) of
+    the flat start solved for these inputs, from the flat carrying step."""
     flat = transition_problem(skel, transition_numerics("start"), "start")
     seed = nearest("transition_start", flat, params)
-    return (lambda: seed.x.copy()) if seed is not None else otherwise
+    if seed is not None:
+        return lambda: seed.x.copy()
+
+    def solved_flat():
+        thesis = deliver_mid.flat_settings(settings)
+        return _start_transition(skel, thesis, lift, solve_carry(skel, thesis.carry()))[0].result.x.copy()
+
+    return solved_flat
 
 
 def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome, with_unload: bool = True) -> tuple[PhaseOutcome, PhaseOutcome | None, float]:  # noqa: E501

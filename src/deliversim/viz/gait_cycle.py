@@ -1,12 +1,14 @@
 """The carrying gait against normal walking: one gait cycle of the predicted stride over a
 published band (issue 15, item 7).
 
-``stride(motion, step_duration)`` takes the first carrying step of a motion and, because
-the steps are mirror images of each other (tasks.carry: symmetry constraints), builds the
-landing leg's whole gait cycle from it: the landing leg over the step (0-50 %), then the
-other leg over the same step (50-100 %). ``gait_cycle_figure`` draws hip and knee
-flexion, ankle dorsiflexion (deg) and that foot's vertical GRF (body + box weights) over
-the band of ``normal_walking()`` (mean +- 1 SD; source in its data file).
+``stride(motion, step_duration)`` takes a step's time of carrying from the first foot to
+land while carrying (the phase's start for steps joined at heel strike, half a step in for
+those joined at mid-stance) and, because the steps are mirror images of each other
+(tasks.carry: symmetry constraints), builds that leg's whole gait cycle from it: the
+landing leg over that step (0-50 %), then the other leg over the same time (50-100 %).
+``gait_cycle_figure`` draws hip and knee flexion, ankle dorsiflexion (deg) and that foot's
+vertical GRF (body + box weights) over the band of ``normal_walking()`` (mean +- 1 SD;
+source in its data file).
 """
 
 from __future__ import annotations
@@ -67,21 +69,44 @@ def _heel_strike(motion: Motion, first: int, side: str) -> float:
     return float(max(t_hs, t[0] - (t[1] - t[0])))
 
 
+def _first_touch_down(motion: Motion, carry: np.ndarray) -> tuple[int, str] | None:
+    """(row, side): where the first foot to land while carrying lands, and that foot. A foot
+    whose force's line through the phase's first two rows reaches zero within a row before
+    them lands at the phase's start (steps joined at heel strike; the row is the phase's
+    first: _heel_strike finds the instant); else the first row where a foot's force has
+    risen from zero (half a step in, for steps joined at mid-stance). None if none lands."""
+    fz = {side: _foot_fz(motion, side)[carry] for side in ("r", "l")}
+    for side, f in fz.items():
+        if f[1] > 0.0 and 0.0 <= f[0] <= f[1] - f[0]:
+            return int(carry[0]), side
+    found = []
+    for side, f in fz.items():
+        rise = np.flatnonzero((f[:-1] <= 0.0) & (f[1:] > 0.0))
+        if rise.size:
+            found.append((int(carry[rise[0] + 1]), side))
+    return min(found) if found else None
+
+
 def stride(motion: Motion, step_duration: float) -> dict[str, np.ndarray] | None:
-    """One gait cycle of the landing leg of the first carrying step (None without a carry
-    phase): {'cycle_percent', 'hip_flexion', 'knee_flexion', 'ankle_dorsiflexion' (deg),
-    'vgrf' (body + box weights)}, each (CYCLE_POINTS,), and 'side' ('r' or 'l')."""
+    """One gait cycle of the leg that lands first while carrying (None without a carry phase
+    or a full step of it after that landing): {'cycle_percent', 'hip_flexion',
+    'knee_flexion', 'ankle_dorsiflexion' (deg), 'vgrf' (body + box weights)}, each
+    (CYCLE_POINTS,), and 'side' ('r' or 'l')."""
     carry = np.flatnonzero(motion.phase == "carry")
-    if carry.size == 0:
+    if carry.size < 2:
         return None
-    first = int(carry[0])
-    end = motion.time[first] + step_duration
-    step_rows = carry[motion.time[carry] <= end]
-    last = step_rows[-max(len(step_rows) // 10, 1) :]  # the landing foot is still loaded at the end
-    side = "r" if _foot_fz(motion, "r")[last].sum() >= _foot_fz(motion, "l")[last].sum() else "l"
+    landing = _first_touch_down(motion, carry)
+    if landing is None:
+        return None
+    first, side = landing
     other = "l" if side == "r" else "r"
     t0 = _heel_strike(motion, first, side)
-    rows = np.arange(max(first - 1, 0), min(int(step_rows[-1]) + 2, len(motion.time)))
+    end = t0 + step_duration
+    row_dt = float(np.max(np.diff(motion.time[carry])))
+    if motion.time[carry[-1]] < end - 1.5 * row_dt:  # the carrying stops before a step from the landing
+        return None
+    step_rows = carry[motion.time[carry] <= end]
+    rows = np.arange(max(first - 2, 0), min(int(step_rows[-1]) + 2, len(motion.time)))
     t = motion.time[rows] - t0
     half = np.linspace(0.0, step_duration, (CYCLE_POINTS + 1) // 2)
     weight = (motion.skeleton.total_mass + float(np.max(motion.box_mass))) * motion.skeleton.gravity
