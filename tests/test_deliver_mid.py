@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from deliversim import cli
-from deliversim.ergonomics.summary import spine_stats
+from deliversim.ergonomics.summary import ergonomic_summary, spine_stats
 from deliversim.tasks.coordinates import foot_space_of
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
 from deliversim.tasks.dense import evaluate_phase, uniform_times
@@ -110,3 +110,13 @@ def test_a_mid_stance_join_without_heel_landings_is_refused(tmp_path, capsys):
     assert cli.main(["deliver", "--config", str(f), "--out", str(out)]) == 2
     assert "join = 'midstance' is not one of" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_heavy_case_joins_c2_from_its_seeds_too(skeleton):
+    """160 N at 1.2 m/s (a seed of the grid, scripts/make_seeds.py --mid): every join C2,
+    no joint at its limit, each phase from its own seed."""
+    out = solve_delivery(skeleton, DeliverySettings(weight=160.0, landing="heel", join="mid_stance"))
+    for x in out.boundaries:
+        assert x["qdd"] <= 1e-6 and x["force_bw"] <= 1e-6, x
+    assert all(o.result.start.startswith(("seed ", "blend")) for o in out.phases.values())
+    assert ergonomic_summary(out.dense_motion())["headline"]["at_limit"] == {}
