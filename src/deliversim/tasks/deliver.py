@@ -26,7 +26,6 @@ import numpy as np
 from deliversim.cli_errors import UsageError
 from deliversim.model.mjcf import BOX_SIZE
 from deliversim.model.skeleton import DOF_NAMES, Skeleton
-from deliversim.motion.bspline import basis
 from deliversim.motion.motion import Motion, concatenate
 from deliversim.motion.shift import shift_motion
 from deliversim.tasks import deliver_mid, progress, threads, workers
@@ -249,9 +248,7 @@ def solve_delivery(skel: Skeleton, settings: DeliverySettings) -> DeliveryOutcom
 
 def _carry_state_at(carry: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray]:
     """(u, du/dt) (14,) each of the carrying step at fraction s of it (0: right heel strike)."""
-    C = carry.problem.layout.unpack(carry.extra["x"])["C"]
-    N0, N1, _ = basis(carry.problem.layout.n_ctrl, np.array([s]))
-    return (N0 @ C)[0], (N1 @ C)[0] / carry.result.duration
+    return deliver_mid.state_at(carry, s)[:2]
 
 
 def _rows(m: Motion, keep: np.ndarray) -> Motion:
@@ -336,7 +333,7 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     half (deliver_mid.start_mid_guess)."""
     heel = replace(settings, join="heel_strike")
     L = mid.extra["step_length_m"]
-    params = deliver_mid.start_mid_params(skel, start_params(skel, heel, lift, mid), mid,
+    params = deliver_mid.start_mid_params(start_params(skel, heel, lift, mid), mid,
                                           _carry_frame_shift(skel, mid, 0.0))
     pb = transition_problem(skel, transition_numerics("start_mid"), "start_mid")
 

@@ -111,7 +111,7 @@ def stop_mid_guess(pb: CompiledPhase, mid: PhaseOutcome, flat_stop: PhaseOutcome
     return pb.layout.pack(fit(u, pb.layout.n_ctrl, k / STOP_MID_INTERVALS), F, T=T, extra=[0.0, 0.0, 0.0, 1.0])
 
 
-def start_mid_params(skel, params_heel: dict, mid: PhaseOutcome, frame_shift: float) -> dict:
+def start_mid_params(params_heel: dict, mid: PhaseOutcome, frame_shift: float) -> dict:
     """The 'start_mid' parameters: the heel start's (from the lift) with the end state the
     mid-stance step's first (u1, du1, ddu1 at a first step of 0, frame_shift m ahead) and its
     forces there (F1)."""

@@ -77,17 +77,18 @@ START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's rol
 #   left    flat [0, 6], on its ball to 8, swing, heel [16, 18], flat to 22, on its ball to 27, swing to 30
 #   right   flat [0, 16], on its ball to 18, swing, heel [25, 27], flat to 30
 # as people's gait initiation: 0.36 s of double support, the heel rising first, a first swing
-# as long as the step's (lifted off flat, the foot was snatched up: 1.6 weights on the other).
+# as long as the step's. The layouts tried: docs/findings/smooth_walking.md, "The delivery
+# joined at mid-stance".
 START_MID_INTERVALS = 30
 START_MID_LEFT = [(0, 6, "flat"), (6, 8, "pivot"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"),
                   (22, 27, "pivot"), (27, 30, "swing")]
 START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 30, "flat")]
 # 'stop_mid' (from the mid-stance step's s = 0, the right foot flat, the left swinging), in
 # knot intervals of 23: the left lands ahead on its heel at a braking step (a design
-# variable, BRAKING_STEP_BOUNDS step lengths), the right pushes off, swings and sets down
-# on its heel beside it (a swing of 10 intervals: on 7 its knee reached its strength; set
-# down flat, the stop cost 31 % more); both feet flat from 19 to 23, where the body is still (u' = u'' = 0), so
-# that the unload can start still on the stop's last forces (a C2 join with no landing in it).
+# variable, BRAKING_STEP_BOUNDS step lengths), the right pushes off, swings for 10 intervals
+# and sets down on its heel beside it; both feet flat from 19 to 23, where the body is still
+# (u' = u'' = 0), so that the unload can start still on the stop's last forces (a C2 join
+# with no landing in it).
 STOP_MID_INTERVALS = 23
 STOP_MID_LEFT = [(0, 5, "swing"), (5, 7, "heel"), (7, 23, "flat")]
 STOP_MID_RIGHT = [(0, 2, "flat"), (2, 7, "pivot"), (7, 17, "swing"), (17, 19, "heel"), (19, 23, "flat")]
@@ -118,12 +119,15 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     carrying step's first state, placed as if the first step had no length: the solution
     puts it first_step(x) further ahead) and step_length (m); for 'start' F0 (12,, the
     lift's last contact forces in body-plus-box weights: the start begins on them, its upper
-    body still, as the lift ends); last box_ceiling (m, the hand's highest height above the
+    body still, as the lift ends). 'start_mid' as 'start' and ddu1 (14,, the step's first
+    second time derivatives) and F1 (12,, its first forces in weights), which it ends on;
+    'stop_mid' also ddu0 and F0 (the step's first, which it starts on) and step_length (m,
+    the braking step's unit). Last box_ceiling (m, the hand's highest height above the
     pelvis point: box_ceiling())."""
-    pb = walking_phase(skel, numerics, free_duration=True, n_extra=4 if kind.startswith("start") or kind == "stop_mid"
-                       else 3)
     if kind not in KINDS:
         raise ValueError(f"unknown transition kind {kind!r}; allowed: {', '.join(map(repr, KINDS))}")
+    n_extra = 4 if kind.startswith("start") or kind == "stop_mid" else 3  # + the first or braking step
+    pb = walking_phase(skel, numerics, free_duration=True, n_extra=n_extra)
     sl = pb.layout.slices()["T"]
     pb.lbx[sl], pb.ubx[sl] = DURATION_BOUNDS
     u0p, du0p = pb.param("u0", 14), pb.param("du0", 14)
