@@ -5,7 +5,8 @@
 VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener & Edrich's
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF),
-'fv' (the effort against the force-velocity strength, Numerics.force_velocity),
+'fv' (the effort against the force-velocity strength, Numerics.force_velocity), 'accW'
+(the joint accelerations in the cost with weight W, Numerics.joint_acceleration),
 'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up), 'rockerS'
 (a heel landing rolls down to the flat foot by fraction S of the step instead of
 tasks.carry.HEEL_ROCKER_END; CarrySettings.rocker_end), 'ratesW' (the force-rate and torque-rate weights W instead
@@ -42,6 +43,8 @@ def _variant(base, numerics, name: str):
             numerics = dataclasses.replace(numerics, force_rate=w, torque_rate=w)
         elif change.startswith("rocker"):
             rocker = float(change[6:])
+        elif change.startswith("acc"):
+            numerics = dataclasses.replace(numerics, joint_acceleration=float(change[3:]))
         elif change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
         elif change == "fv":

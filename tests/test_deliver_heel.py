@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from deliversim.tasks.carry import HEEL_ROCKER_END
+from deliversim.tasks.carry import HEEL_ROCKER_END, TOE_OFF
 from deliversim.tasks.deliver import PHASES, DeliverySettings, solve_delivery
 from deliversim.tasks.dense import part_duration
 
@@ -39,12 +39,17 @@ def test_the_stop_starts_where_the_roll_down_ends(heel_delivery, skeleton):
     carry = heel_delivery.phases["carry"]
     cut = heel_delivery.parts[4]
     assert cut[4] == HEEL_ROCKER_END and part_duration(cut) == pytest.approx(HEEL_ROCKER_END * carry.result.duration)
-    # At the cut the right foot is flat on the floor and the left in the air.
+    # At the cut the right foot is flat on the floor and the left leaves it (the cut is its
+    # toe-off, TOE_OFF = HEEL_ROCKER_END): unloaded, on or above the floor, in the air by
+    # the stop's next sample.
+    assert TOE_OFF == HEEL_ROCKER_END
     stop = heel_delivery.phases["transition_2"].motion
     pts = stop.points()
     for p in ("heel", "ball", "toe"):
         assert abs(pts[f"{p}_r"][0, 1]) < 2.5e-3  # within the heel pad's give
-    assert min(pts[f"{p}_l"][0, 1] for p in ("heel", "ball", "toe")) > 0.0
+    assert np.abs(stop.grf()["l"][0]).max() < 1e-6
+    assert min(pts[f"{p}_l"][0, 1] for p in ("heel", "ball", "toe")) > -1e-9
+    assert min(pts[f"{p}_l"][1, 1] for p in ("heel", "ball", "toe")) > 0.0
 
 
 def test_the_walk_is_one_cut_step_longer_and_the_dense_output_plays_it(heel_delivery):

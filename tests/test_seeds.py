@@ -35,9 +35,6 @@ def _problem(skel, kind):
     }[kind]()
 
 
-HEEL_ROLLING = ("carry_mid", "transition_start_mid", "transition_stop_mid")
-ACCEPTABLE_ITER = 15  # IPOPT's acceptable_iter (its default)
-
 # Every seed's structure is checked; every RESOLVE_EVERY-th one (and its default case) is
 # re-solved in the fast suite (the start's 24 took 115 s), all of them in the slow one.
 RESOLVE_EVERY = 4
@@ -64,13 +61,9 @@ def _check_seeds(skeleton, kind: str, every: int) -> None:
         assert s.key == pb.structure_key, f"{s.name} is stale: rerun scripts/make_seeds.py"
     default = ("__80N_1.2", "__baseline", "__80N")
     for s in [s for k, s in enumerate(lib) if k % every == 0 or s.name.endswith(default)]:
-        r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g))
+        r = pb.solve(pb.unpack_params(s.params), s.x, lam=(s.lam_x, s.lam_g), seeded=True)  # as a run starts from it
         assert r.success, (s.name, r.status)
-        # A step rolling on its heel inside the phase can stop on IPOPT's acceptable exit,
-        # which takes ACCEPTABLE_ITER iterations at the same point (its heel-pad rows meet at
-        # a degenerate vertex: docs/findings/seeds.md); every other seed converges at once.
-        acceptable = kind in HEEL_ROLLING and r.status == "Solved_To_Acceptable_Level"
-        assert r.iterations <= (ACCEPTABLE_ITER if acceptable else 10), (s.name, r.status, r.iterations)
+        assert r.status == "Solve_Succeeded" and r.iterations <= 10, (s.name, r.status, r.iterations)
         # Same point: the joint profiles (control points) and the objective (force splits
         # and bound-active toe pitches have nearly flat directions: ~1e-4 moves).
         C = pb.layout.unpack(r.x)["C"]
@@ -130,8 +123,10 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
     assert plain.result.start == f"seed {nearest.name}"
     # The step has several optima close together (docs/findings/seeds.md): the blend's start
     # ends in one at least as low as the nearest seed's; restarted without its multipliers,
-    # the nearest seed's solve falls into the blend's.
-    assert blended.result.objective <= plain.result.objective * (1 + 1e-9)
+    # the nearest seed's solve falls into the blend's. "As low" to IPOPT's tol (1e-8): since
+    # the starts from seeds stop at 5e-10 feasibility (problem.SEEDED_OPTIONS) the two solves
+    # of one optimum end 5e-9 apart.
+    assert blended.result.objective <= plain.result.objective * (1 + 1e-8)
     assert blended.result.objective == pytest.approx(plain.result.objective, rel=1e-4)
     again = pb.solve(plain.params, plain.result.x)
     # The same optimum: neighbouring ones lie ~1e-5 apart in objective (docs/findings/seeds.md),

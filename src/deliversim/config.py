@@ -40,9 +40,11 @@ NUMERICS_RANGES = {
     "force_rate": (0.0, 1.0),
     "torque_rate": (0.0, 1.0),
     "pelvis_acceleration": (0.0, 10.0),
+    "joint_acceleration": (0.0, 10.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
     "seeded_mumps_pivot_order": (0, 7),
+    "seeded_bound_relax_factor": (0.0, 1e-2),
     "balance_checks": (0, 9),
     "balance_tolerance": (1e-6, 0.1),
 }

@@ -127,6 +127,7 @@ def carry_numerics() -> Numerics:
         force_rate=FORCE_RATE,
         torque_rate=TORQUE_RATE,
         pelvis_acceleration=PELVIS_ACCELERATION,
+        seeded_bound_relax_factor=0.0,
     )
 
 

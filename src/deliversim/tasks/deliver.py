@@ -46,7 +46,7 @@ from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import CompiledPhase, SolveResult
 from deliversim.tasks.refine import ROOT_RESIDUAL_STEPS, coarse_first, coarse_numerics, through_balance
-from deliversim.tasks.seeds import nearest, solve_from_seed_or_guess, with_first_solve
+from deliversim.tasks.seeds import nearest, seeds_enabled, solve_from_seed_or_guess, with_first_solve
 from deliversim.tasks.settings import LiftSettings
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
@@ -184,8 +184,9 @@ def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, n
 
 
 def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
-    """Build the five phases' solvers (and their warm-start twins) here, so that the
-    workers of solve_delivery only solve (deliversim.tasks.workers); returns them."""
+    """Build the five phases' solvers (and their twins for starts from the seeds, or with
+    the seeds off for warm starts) here, so that the workers of solve_delivery only solve
+    (deliversim.tasks.workers); returns them."""
     mid = settings.join == "mid_stance"
     problems = [
         lift_problem(skel, settings.lift().numerics, False, True),
@@ -197,7 +198,7 @@ def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
     if mid:
         problems += deliver_mid.problems(skel, settings)
     for pb in problems:
-        pb.warm_solver  # noqa: B018 (built on first use)
+        pb.seeded_solver if seeds_enabled() else pb.warm_solver  # noqa: B018 (built on first use)
     return problems
 
 

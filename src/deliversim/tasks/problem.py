@@ -54,6 +54,9 @@ from deliversim.tasks.threads import solver_running
 # rad/s^2, the scale of Numerics.pelvis_acceleration: the pelvis tilts ~4 deg over a stride
 # (Winter 1991), ~5 rad/s^2 at its harmonics; the cost is 1 per second spent at 10 rad/s^2.
 PELVIS_ACCELERATION_SCALE = 10.0
+# rad/s^2, the scale of Numerics.joint_acceleration: normal walking's knee and ankle reach
+# about 100 rad/s^2 in swing (Winter 2009, ch. 3); the cost is 1 per second at that value.
+JOINT_ACCELERATION_SCALE = 100.0
 
 
 @dataclass
@@ -423,6 +426,9 @@ class PhaseProblem:
         if self.num.pelvis_acceleration:
             pelvis = self.qdd[:, DOF_NAMES.index("global_rot")] / PELVIS_ACCELERATION_SCALE
             self.add_objective(self.num.pelvis_acceleration * self.trapezoid(pelvis**2))
+        if self.num.joint_acceleration:
+            acc = self.qdd[:, act] / JOINT_ACCELERATION_SCALE
+            self.add_objective(self.num.joint_acceleration * self.trapezoid(ca.sum2(acc**2)))
 
     def _balance_between_samples(self, rng: np.ndarray) -> None:
         """The root residual and the torque limits at the balance points between the
@@ -537,6 +543,7 @@ class PhaseProblem:
             self.skel.stature / REFERENCE_STATURE,
             assembled,
             self.num.seeded_mumps_pivot_order,
+            self.num.seeded_bound_relax_factor,
         )
 
 
@@ -575,6 +582,17 @@ WARM_START_OPTIONS = {
     "ipopt.warm_start_slack_bound_frac": 1e-9,
     "ipopt.warm_start_mult_bound_push": 1e-9,
 }
+
+
+# IPOPT options of a start from the stored seeds and their blends, on top of the warm
+# start's: a feasibility target above the floor (3-4e-10) that the heel roll's nearly
+# constant rows leave; at 1e-10 those starts ended on the acceptable exit 15 iterations
+# after converging. 5e-10 body weights keeps up to 2000 N within the success test's 1e-6 N.
+# (With the bounds unrelaxed too, Numerics.seeded_bound_relax_factor, the mid-stance
+# delivery between the seeds took half the iterations. The cold path keeps IPOPT's
+# defaults: with these the cold delivery took 167 s instead of 99 s;
+# docs/findings/performance.md, "IPOPT's feasibility settings in the starts from seeds".)
+SEEDED_OPTIONS = {"ipopt.constr_viol_tol": 5e-10, "ipopt.acceptable_constr_viol_tol": 1e-9}
 
 
 # IPOPT options of a solve from a point near an optimum but without its multipliers (a
@@ -622,6 +640,7 @@ class CompiledPhase:
     length_scale: float = 1.0
     assembled: AssembledNLP | None = None  # the cheap expressions and per-sample blocks behind nlp
     seeded_pivot_order: int = 7  # MUMPS's ordering from seeds (Numerics.seeded_mumps_pivot_order)
+    seeded_bound_relax_factor: float = 1e-8  # IPOPT's bound relaxation there (Numerics.seeded_bound_relax_factor)
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None
@@ -640,12 +659,12 @@ class CompiledPhase:
 
     @property
     def seeded_solver(self) -> ca.Function:
-        """The warm-start solver of starts from the stored seeds (seeded_pivot_order; the
-        same as warm_solver where that is MUMPS's own choice)."""
-        if self.seeded_pivot_order == 7:
-            return self.warm_solver
+        """The warm-start solver of starts from the stored seeds and their blends
+        (SEEDED_OPTIONS, MUMPS's ordering seeded_pivot_order)."""
         if self._seeded_solver is None:
-            opts = {**self.options, **WARM_START_OPTIONS, "ipopt.mumps_pivot_order": self.seeded_pivot_order}
+            opts = {**self.options, **WARM_START_OPTIONS, **SEEDED_OPTIONS,
+                    "ipopt.mumps_pivot_order": self.seeded_pivot_order,
+                    "ipopt.bound_relax_factor": self.seeded_bound_relax_factor}
             self._seeded_solver = ca.nlpsol("phase_seeded", "ipopt", self.nlp, opts)
         return self._seeded_solver
 

@@ -60,6 +60,12 @@ class Numerics:
     # between seeds in 21 iterations, 4.2 s, against 38 and 12.0 s). Every other solve keeps
     # MUMPS's choice: in the cold starts AMD was slower (docs/findings/performance.md).
     seeded_mumps_pivot_order: int = 7
+    # IPOPT's bound_relax_factor in those starts (1e-8, its default, moves every bound by
+    # 1e-8 relative, a hundred times constr_viol_tol). 0 in the walking phases: from their
+    # blends the mid-stance delivery took half the iterations; a lift from its blend stalled
+    # at the optimum without it, at IPOPT's iteration limit (docs/findings/performance.md,
+    # "IPOPT's feasibility settings in the starts from seeds").
+    seeded_bound_relax_factor: float = 1e-8
     checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
     # Balance points inside each sample interval where the root residual (within
     # balance_tolerance body weights; N, and N m per m) and the torque limits hold too,
@@ -87,6 +93,11 @@ class Numerics:
     # walking optimum rocks it from knot to knot (docs/findings/smooth_walking.md). 0: the
     # thesis's objective (the lifts' default).
     pelvis_acceleration: float = 0.0
+    # Weight of int sum_j (qdd_j / JOINT_ACCELERATION_SCALE)^2 dt over the actuated joints:
+    # the joint-acceleration term of Falisse et al. 2019's predictive gait cost, which keeps
+    # a light segment (the swing foot) from being flicked where torque alone is cheap
+    # (docs/findings/carrying.md, "Joint accelerations in the cost"). 0: the thesis's objective.
+    joint_acceleration: float = 0.0
 
 
 @dataclass(frozen=True)
