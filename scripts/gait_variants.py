@@ -6,7 +6,9 @@ VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF),
 'fv' (the effort against the force-velocity strength, Numerics.force_velocity), 'accW'
-(the joint accelerations in the cost with weight W, Numerics.joint_acceleration),
+(the joint accelerations in the cost with weight W, Numerics.joint_acceleration), 'nearM'
+(the clearance a swing foot must reach within one knot interval of lift-off and
+touch-down, M metres instead of tasks.gait.NEAR_EVENT_CLEARANCE),
 'heellanding' (CarrySettings.landing = 'heel': touch-down on the heel, toes up), 'rockerS'
 (a heel landing rolls down to the flat foot by fraction S of the step instead of
 tasks.carry.HEEL_ROCKER_END; CarrySettings.rocker_end), 'ratesW' (the force-rate and torque-rate weights W instead
@@ -28,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from deliversim import load_skeleton  # noqa: E402
-from deliversim.tasks import carry  # noqa: E402
+from deliversim.tasks import carry, gait  # noqa: E402
 from deliversim.tasks.lift import PhaseOutcome  # noqa: E402
 from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
 
@@ -37,12 +39,15 @@ def _variant(base, numerics, name: str):
     """(skeleton, numerics, heel landing, rocker end) of a variant; sets carry.HEEL_OFF as a
     side effect."""
     skel, carry.HEEL_OFF, rocker, heel = base, HEEL_OFF, carry.HEEL_ROCKER_END, False
+    gait.NEAR_EVENT_CLEARANCE = NEAR_EVENT_CLEARANCE
     for change in name.split("+"):
         if change.startswith("rates"):
             w = float(change[5:])
             numerics = dataclasses.replace(numerics, force_rate=w, torque_rate=w)
         elif change.startswith("rocker"):
             rocker = float(change[6:])
+        elif change.startswith("near"):
+            gait.NEAR_EVENT_CLEARANCE = float(change[4:])
         elif change.startswith("acc"):
             numerics = dataclasses.replace(numerics, joint_acceleration=float(change[3:]))
         elif change == "passive":
@@ -64,6 +69,7 @@ def _variant(base, numerics, name: str):
 
 
 HEEL_OFF = carry.HEEL_OFF
+NEAR_EVENT_CLEARANCE = gait.NEAR_EVENT_CLEARANCE
 
 
 def main() -> None:

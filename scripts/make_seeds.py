@@ -31,11 +31,11 @@ import numpy as np
 
 from deliversim import load_skeleton
 from deliversim.tasks import seeds
-from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
+from deliversim.tasks.carry import CarrySettings, solve_carry
 from deliversim.tasks.deliver import DeliverySettings, solve_delivery
-from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
-from deliversim.tasks.settings import UNLOAD_DEFAULTS, LiftSettings, Numerics
-from deliversim.tasks.transition import transition_numerics, transition_problem
+from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, solve_lift
+from deliversim.tasks.seed_kinds import seed_problems
+from deliversim.tasks.settings import UNLOAD_DEFAULTS, LiftSettings
 
 # (case name, weight N, speed m/s); in order: each one starts from the nearest already made.
 CARRY_CASES = [
@@ -77,7 +77,7 @@ def polish(pb, params: dict, r):
     pitch) IPOPT stops at points from which a re-solve still takes 15 iterations or moves
     a toe by 1e-3 rad, so it is re-solved from where it stopped (at most 6 times)."""
     for _ in range(6):
-        again = pb.solve(params, r.x, lam=(r.lam_x, r.lam_g), start=r.start)
+        again = pb.solve(params, r.x, lam=(r.lam_x, r.lam_g), start=r.start, seeded=True)  # as a run starts
         if not again.success:
             break
         move = np.abs(pb.layout.unpack(again.x)["C"] - pb.layout.unpack(r.x)["C"]).max()
@@ -108,7 +108,7 @@ def repolish(skel) -> None:
         pb = build()
         for s in seeds.library(kind):
             params = pb.unpack_params(s.params)
-            r = pb.solve(params, s.x, lam=(s.lam_x, s.lam_g), start=s.name)
+            r = pb.solve(params, s.x, lam=(s.lam_x, s.lam_g), start=s.name, seeded=True)
             move = np.abs(pb.layout.unpack(r.x)["C"] - pb.layout.unpack(s.x)["C"]).max()
             if r.iterations > POLISH_ITERATIONS or move >= POLISH_MOVE:
                 seeds.save(kind, s.name.split("__", 1)[1], pb, params, polish(pb, params, r))
@@ -133,21 +133,7 @@ def _stored_layout(pb, x: np.ndarray):
 
 def _problems(skel, numerics: dict | None = None) -> dict:
     """The seeded problems by kind, on their default numerics or with those fields replaced."""
-    from dataclasses import replace
-
-    def num(n: Numerics) -> Numerics:
-        return replace(n, **(numerics or {}))
-
-    return {
-        "lift": lambda: lift_problem(skel, num(Numerics()), False),
-        "lift_still": lambda: lift_problem(skel, num(Numerics()), False, True),
-        "lift_from_state": lambda: lift_problem(skel, num(Numerics()), True),
-        "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
-        "transition_start": lambda: transition_problem(skel, num(transition_numerics("start")), "start"),
-        "transition_stop": lambda: transition_problem(skel, num(transition_numerics("stop")), "stop"),
-        "transition_start_heel": lambda: transition_problem(skel, num(transition_numerics("start_heel")), "start_heel"),
-        "transition_stop_flat": lambda: transition_problem(skel, num(transition_numerics("stop_flat")), "stop_flat"),
-    }
+    return seed_problems(skel, numerics)
 
 
 def _carried_multipliers(old, pb, s) -> tuple[np.ndarray, np.ndarray] | None:

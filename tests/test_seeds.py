@@ -8,31 +8,18 @@ import pytest
 
 from deliversim.tasks import seeds
 from deliversim.tasks.carry import CarrySettings, carry_problem, solve_carry
-from deliversim.tasks.carry_midstance import mid_stance_problem
 from deliversim.tasks.lift import lift_problem, solve_lift
+from deliversim.tasks.seed_kinds import seed_problems
 from deliversim.tasks.settings import LiftSettings, Numerics
-from deliversim.tasks.transition import transition_numerics, transition_problem
 
 KINDS = ("lift", "lift_still", "lift_from_state", "lift_from_still", "carry", "carry_mid", "transition_start",
          "transition_stop", "transition_start_heel", "transition_stop_flat", "transition_start_mid",
          "transition_stop_mid")
+assert set(KINDS) == set(seed_problems(None))  # every kind of seed is checked
 
 
 def _problem(skel, kind):
-    return {
-        "lift": lambda: lift_problem(skel, Numerics(), False),
-        "lift_still": lambda: lift_problem(skel, Numerics(), False, True),
-        "lift_from_state": lambda: lift_problem(skel, Numerics(), True),
-        "lift_from_still": lambda: lift_problem(skel, Numerics(), True, False, True),
-        "carry_mid": lambda: mid_stance_problem(skel, CarrySettings().numerics),
-        "carry": lambda: carry_problem(skel, CarrySettings().numerics),
-        "transition_start": lambda: transition_problem(skel, transition_numerics("start"), "start"),
-        "transition_stop": lambda: transition_problem(skel, transition_numerics("stop"), "stop"),
-        "transition_start_heel": lambda: transition_problem(skel, transition_numerics("start_heel"), "start_heel"),
-        "transition_stop_flat": lambda: transition_problem(skel, transition_numerics("stop_flat"), "stop_flat"),
-        "transition_start_mid": lambda: transition_problem(skel, transition_numerics("start_mid"), "start_mid"),
-        "transition_stop_mid": lambda: transition_problem(skel, transition_numerics("stop_mid"), "stop_mid"),
-    }[kind]()
+    return seed_problems(skel)[kind]()
 
 
 # Every seed's structure is checked; every RESOLVE_EVERY-th one (and its default case) is

@@ -1,0 +1,37 @@
+"""The problems that the stored seeds (deliversim.tasks.seeds) are solutions of, by seed kind:
+what scripts/make_seeds.py solves and polishes and tests/test_seeds.py checks."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+from deliversim.model.skeleton import Skeleton
+from deliversim.tasks.carry import CarrySettings, carry_problem
+from deliversim.tasks.carry_midstance import mid_stance_problem
+from deliversim.tasks.lift import lift_problem
+from deliversim.tasks.problem import CompiledPhase
+from deliversim.tasks.settings import Numerics
+from deliversim.tasks.transition import transition_numerics, transition_problem
+
+TRANSITIONS = ("start", "stop", "start_heel", "stop_flat", "start_mid", "stop_mid")
+
+
+def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Callable[[], CompiledPhase]]:
+    """{seed kind: a builder of its problem}, on the default numerics or with the fields
+    in `numerics` replaced."""
+
+    def num(n: Numerics) -> Numerics:
+        return replace(n, **(numerics or {}))
+
+    out = {
+        "lift": lambda: lift_problem(skel, num(Numerics()), False),
+        "lift_still": lambda: lift_problem(skel, num(Numerics()), False, True),
+        "lift_from_state": lambda: lift_problem(skel, num(Numerics()), True),
+        "lift_from_still": lambda: lift_problem(skel, num(Numerics()), True, False, True),
+        "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
+        "carry_mid": lambda: mid_stance_problem(skel, num(CarrySettings().numerics)),
+    }
+    for kind in TRANSITIONS:
+        out[f"transition_{kind}"] = lambda kind=kind: transition_problem(skel, num(transition_numerics(kind)), kind)
+    return out
