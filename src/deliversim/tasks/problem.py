@@ -592,7 +592,15 @@ WARM_START_OPTIONS = {
 # delivery between the seeds took half the iterations. The cold path keeps IPOPT's
 # defaults: with these the cold delivery took 167 s instead of 99 s;
 # docs/findings/performance.md, "IPOPT's feasibility settings in the starts from seeds".)
-SEEDED_OPTIONS = {"ipopt.constr_viol_tol": 5e-10, "ipopt.acceptable_constr_viol_tol": 1e-9}
+# And a Hessian regularisation of at most 1e4 (IPOPT's 1e20): where a blend's multipliers
+# start a lift in strong negative curvature, IPOPT tried up to 1e17, a factorisation each
+# (the unload at 120 N, 1.35 m/s: 48 iterations, 18.6 s); capped, it goes to its
+# restoration phase instead (27 iterations, 0.7 s).
+SEEDED_OPTIONS = {
+    "ipopt.constr_viol_tol": 5e-10,
+    "ipopt.acceptable_constr_viol_tol": 1e-9,
+    "ipopt.max_hessian_perturbation": 1e4,
+}
 
 
 # IPOPT options of a solve from a point near an optimum but without its multipliers (a
