@@ -54,8 +54,8 @@ from deliversim.tasks.threads import solver_running
 # rad/s^2, the scale of Numerics.pelvis_acceleration: the pelvis tilts ~4 deg over a stride
 # (Winter 1991), ~5 rad/s^2 at its harmonics; the cost is 1 per second spent at 10 rad/s^2.
 PELVIS_ACCELERATION_SCALE = 10.0
-# rad/s^2, the scale of Numerics.joint_acceleration: normal walking's knee and ankle reach
-# about 100 rad/s^2 in swing (Winter 2009, ch. 3); the cost is 1 per second at that value.
+# rad/s^2, the scale of Numerics.joint_acceleration: of the order of normal walking's knee
+# and ankle accelerations in swing; the cost is 1 per second at that value.
 JOINT_ACCELERATION_SCALE = 100.0
 
 
@@ -585,17 +585,12 @@ WARM_START_OPTIONS = {
 
 
 # IPOPT options of a start from the stored seeds and their blends, on top of the warm
-# start's: a feasibility target above the floor (3-4e-10) that the heel roll's nearly
-# constant rows leave; at 1e-10 those starts ended on the acceptable exit 15 iterations
-# after converging. 5e-10 body weights keeps up to 2000 N within the success test's 1e-6 N.
-# (With the bounds unrelaxed too, Numerics.seeded_bound_relax_factor, the mid-stance
-# delivery between the seeds took half the iterations. The cold path keeps IPOPT's
-# defaults: with these the cold delivery took 167 s instead of 99 s;
-# docs/findings/performance.md, "IPOPT's feasibility settings in the starts from seeds".)
-# And a Hessian regularisation of at most 1e4 (IPOPT's 1e20): where a blend's multipliers
-# start a lift in strong negative curvature, IPOPT tried up to 1e17, a factorisation each
-# (the unload at 120 N, 1.35 m/s: 48 iterations, 18.6 s); capped, it goes to its
-# restoration phase instead (27 iterations, 0.7 s).
+# start's: a feasibility target above the 3-4e-10 floor that the heel roll's nearly
+# constant rows leave (at 1e-10 those starts ended on the acceptable exit 15 iterations
+# late; 5e-10 weights keeps up to 2000 N within the success test's 1e-6 N), and the
+# Hessian's regularisation capped at 1e4 (beyond it IPOPT restores instead of refactorising
+# up to 1e20). The cold path keeps IPOPT's defaults. Measured: docs/findings/performance.md,
+# "IPOPT's feasibility settings in the starts from seeds".
 SEEDED_OPTIONS = {
     "ipopt.constr_viol_tol": 5e-10,
     "ipopt.acceptable_constr_viol_tol": 1e-9,

@@ -12,9 +12,7 @@ from deliversim.tasks.carry_midstance import mid_stance_problem
 from deliversim.tasks.lift import lift_problem
 from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.settings import Numerics
-from deliversim.tasks.transition import transition_numerics, transition_problem
-
-TRANSITIONS = ("start", "stop", "start_heel", "stop_flat", "start_mid", "stop_mid")
+from deliversim.tasks.transition import KINDS, transition_numerics, transition_problem
 
 
 def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Callable[[], CompiledPhase]]:
@@ -32,6 +30,6 @@ def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Cal
         "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
         "carry_mid": lambda: mid_stance_problem(skel, num(CarrySettings().numerics)),
     }
-    for kind in TRANSITIONS:
+    for kind in KINDS:
         out[f"transition_{kind}"] = lambda kind=kind: transition_problem(skel, num(transition_numerics(kind)), kind)
     return out

@@ -60,10 +60,9 @@ class Numerics:
     # between seeds in 21 iterations, 4.2 s, against 38 and 12.0 s). Every other solve keeps
     # MUMPS's choice: in the cold starts AMD was slower (docs/findings/performance.md).
     seeded_mumps_pivot_order: int = 7
-    # IPOPT's bound_relax_factor in those starts (1e-8, its default, moves every bound by
-    # 1e-8 relative, a hundred times constr_viol_tol). 0 in the walking phases: from their
-    # blends the mid-stance delivery took half the iterations; a lift from its blend stalled
-    # at the optimum without it, at IPOPT's iteration limit (docs/findings/performance.md,
+    # IPOPT's bound_relax_factor in those starts (its default 1e-8 relaxes every bound a
+    # hundred times more than the feasibility asked). 0 in the walking phases, half the
+    # iterations there; the lifts need the relaxation (docs/findings/performance.md,
     # "IPOPT's feasibility settings in the starts from seeds").
     seeded_bound_relax_factor: float = 1e-8
     checks_per_interval: int = 1  # leg-extension and leg-limit checks inside each sample interval
