@@ -1,13 +1,14 @@
 """The predicted carrying step against published normal walking, on the dense output.
 
     .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel] [--join heel_strike|mid_stance]
-        [--rocker-end S] [--rates W] [--passive] [--force-velocity] [--acceleration W] [--tendon K]
+        [--rocker-end S] [--rates W] [--passive] [--force-velocity] [--acceleration W] [--tendon K] [--biarticular]
 
-The last six select the model: the heel roll-down's end (CarrySettings.rocker_end), the
+The last seven select the model: the heel roll-down's end (CarrySettings.rocker_end), the
 force- and torque-rate weights (Numerics.force_rate, torque_rate), the passive joint
 moments (Numerics.passive_moments), the force-velocity strength (Numerics.force_velocity),
-the joint accelerations' weight (Numerics.joint_acceleration) and the Achilles tendons'
-stiffness (Numerics.ankle_tendon, N m/rad); the most human step found is `--landing heel
+the joint accelerations' weight (Numerics.joint_acceleration), the Achilles tendons'
+stiffness (Numerics.ankle_tendon, N m/rad) and the two-joint muscles (Numerics.biarticular);
+the most human step found is `--landing heel
 --rocker-end 0.3 --rates 1e-4 --passive --acceleration 0.01 --tendon 600`
 (docs/findings/carrying.md, "An elastic Achilles tendon").
 
@@ -135,9 +136,11 @@ def main() -> None:
     ap.add_argument("--force-velocity", action="store_true", help="the effort against the force-velocity strength")
     ap.add_argument("--acceleration", type=float, default=0.0, metavar="W", help="the joint accelerations' weight")
     ap.add_argument("--tendon", type=float, default=0.0, metavar="K", help="Achilles tendon stiffness, N m/rad")
+    ap.add_argument("--biarticular", action="store_true", help="two-joint muscles in the effort")
     args = ap.parse_args()
     num = replace(carry_numerics(), passive_moments=args.passive, force_velocity=args.force_velocity,
-                  joint_acceleration=args.acceleration, ankle_tendon=args.tendon)
+                  joint_acceleration=args.acceleration, ankle_tendon=args.tendon,
+                  biarticular=args.biarticular)
     if args.rates is not None:
         num = replace(num, force_rate=args.rates, torque_rate=args.rates)
     skel = load_skeleton()

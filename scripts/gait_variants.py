@@ -6,6 +6,7 @@ VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF), 'toeS' (the
 trailing foot's toe-off at S instead of tasks.carry.TOE_OFF),
+'bi' (two-joint muscles in the effort, Numerics.biarticular),
 'fv' (the effort against the force-velocity strength, Numerics.force_velocity), 'accW'
 (the joint accelerations in the cost with weight W, Numerics.joint_acceleration),
 'tendonK' (the Achilles tendons' elastic moment in stance, K N m/rad, Numerics.ankle_tendon), 'nearM'
@@ -56,6 +57,8 @@ def _variant(base, numerics, name: str):
             numerics = dataclasses.replace(numerics, ankle_tendon=float(change[6:]))
         elif change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
+        elif change == "bi":
+            numerics = dataclasses.replace(numerics, biarticular=True)
         elif change == "fv":
             numerics = dataclasses.replace(numerics, force_velocity=True)
         elif change.startswith("ankle"):

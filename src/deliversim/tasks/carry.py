@@ -336,7 +336,7 @@ def solve_carry(
         # step keeps the default objective terms: from the flat optimum of other terms the
         # heel step ended on worse optima (docs/findings/carrying.md).
         terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
-        numerics = replace(settings.numerics, **terms)
+        numerics = replace(settings.numerics, **terms, biarticular=False)  # solve() adds the muscles' block
         flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, numerics=numerics)
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
     pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)

@@ -20,6 +20,8 @@ Decision vector layout (the ``Layout`` below unpacks it; never use stride arithm
                         samples (b = Numerics.balance_checks; none by default), lifted
     FB  (KB, 12)        the contact forces there (scaled), linear between the samples,
                         lifted
+    A   (S, n_muscle)   the two-joint muscles' first-joint moments at the samples, over
+                        that joint's torque range (Numerics.biarticular; none by default)
 
 Each task adds constraints in terms of the sampled q, qd, qdd (S, 14), tau (S, 14) and
 the named point positions; the builder owns joint limits (for all time, on the control
@@ -39,6 +41,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from deliversim.dynamics.biarticular import N_MUSCLES, first_joints, moment_matrix, upper_bounds
 from deliversim.dynamics.functions import CONTACT_KEYS, N_CONTACT, dynamics_functions
 from deliversim.dynamics.passive import feet_loads, passive_torques, tendon_torques
 from deliversim.dynamics.strength import velocity_factor
@@ -57,6 +60,9 @@ PELVIS_ACCELERATION_SCALE = 10.0
 # rad/s^2, the scale of Numerics.joint_acceleration: of the order of normal walking's knee
 # and ankle accelerations in swing; the cost is 1 per second at that value.
 JOINT_ACCELERATION_SCALE = 100.0
+# The two-joint muscles' moments (over their first joint's range) in a start that does not
+# give them: small and inside their bounds.
+MUSCLE_START = 0.01
 
 
 @dataclass
@@ -70,6 +76,7 @@ class Layout:
     n_ind: int = N_DOF
     checks_per_interval: int = 1
     balance_per_interval: int = 0
+    n_muscle: int = 0
 
     @property
     def n_check(self) -> int:
@@ -90,6 +97,7 @@ class Layout:
             "extra": self.n_extra,
             "B": self.n_balance * 3 * self.n_ind,
             "FB": self.n_balance * 2 * N_CONTACT,
+            "A": self.n_samples * self.n_muscle,
         }
 
     def slices(self) -> dict[str, slice]:
@@ -117,11 +125,13 @@ class Layout:
             "extra": x[sl["extra"]],
             "B": reshape(x[sl["B"]], self.n_balance, 3 * self.n_ind),
             "FB": reshape(x[sl["FB"]], self.n_balance, 2 * N_CONTACT),
+            "A": reshape(x[sl["A"]], self.n_samples, self.n_muscle),
         }
         return out
 
-    def pack(self, C, F, T=None, extra=()) -> np.ndarray:
-        """Decision vector from control points C (n_ctrl, n_ind) and forces F (S, 12) (scaled)."""
+    def pack(self, C, F, T=None, extra=(), A=None) -> np.ndarray:
+        """Decision vector from control points C (n_ctrl, n_ind) and forces F (S, 12) (scaled);
+        the muscles' moments A (S, n_muscle) start at MUSCLE_START unless given."""
         N0, N1, N2 = basis(self.n_ctrl, np.linspace(0.0, 1.0, self.n_samples))
         C = np.asarray(C, dtype=float)
         U = np.hstack([N0 @ C, N1 @ C, N2 @ C])
@@ -135,6 +145,9 @@ class Layout:
             B0, B1, B2 = basis(self.n_ctrl, s_b)
             parts.append(np.hstack([B0 @ C, B1 @ C, B2 @ C]).ravel(order="F"))
             parts.append((linear_interpolation(self.n_samples, s_b) @ np.asarray(F)).ravel(order="F"))
+        if self.n_muscle:
+            A = np.full((self.n_samples, self.n_muscle), MUSCLE_START) if A is None else np.asarray(A)
+            parts.append(A.ravel(order="F"))
         return np.concatenate([np.asarray(p, dtype=float) for p in parts])
 
 
@@ -243,11 +256,12 @@ class PhaseProblem:
             self.coords.n_independent,
             numerics.checks_per_interval,
             numerics.balance_checks,
+            N_MUSCLES if numerics.biarticular else 0,
         )
         self.x = ca.SX.sym("x", self.layout.size)
         v = self.layout.unpack(self.x)
         self.C, self.extra, self._M = v["C"], v["extra"], v["M"]
-        self._B, self._FB = v["B"], v["FB"]
+        self._B, self._FB, self._A = v["B"], v["FB"], v["A"]
         self._params: dict[str, ca.SX] = {}
         self.T = v["T"] if free_duration else self.param("duration")
         self.box_mass = self.param("box_mass")
@@ -408,10 +422,15 @@ class PhaseProblem:
         self.set_force_bounds(np.ones((lay.n_samples, N_CONTACT), dtype=bool))
         # Objective: eq 4.1, normalised dynamic effort of the actuated joints, plus a small
         # regularisation of the contact forces that removes their flat split directions.
-        eff_j = (self.tau_active[:, act] / rng_S) ** 2
+        mono = self.tau_active
+        if self.num.biarticular:
+            mono = mono - self._two_joint_moments()
+        eff_j = (mono[:, act] / rng_S) ** 2
         if self.num.force_velocity:
-            eff_j = eff_j / velocity_factor(self.qd[:, act], self.tau_active[:, act], xp=ca) ** 2
+            eff_j = eff_j / velocity_factor(self.qd[:, act], mono[:, act], xp=ca) ** 2
         eff = ca.sum2(eff_j)
+        if self.num.biarticular:
+            eff = eff + ca.sum2(self._A**2)
         self.effort = self.trapezoid(eff)
         self.add_objective(self.effort)
         self.add_objective(self.num.force_regularisation * self.trapezoid(ca.sum2(self.F_scaled**2)))
@@ -429,6 +448,17 @@ class PhaseProblem:
         if self.num.joint_acceleration:
             acc = self.qdd[:, act] / JOINT_ACCELERATION_SCALE
             self.add_objective(self.num.joint_acceleration * self.trapezoid(ca.sum2(acc**2)))
+
+    def _two_joint_moments(self):
+        """(S, 14) generalised forces (N m) of the two-joint muscles at the samples
+        (deliversim.dynamics.biarticular), their moments bounded to [0, their strength]."""
+        skel, S = self.skel, self.layout.n_samples
+        first = first_joints()
+        rng_first = (skel.tau_upper - skel.tau_lower)[first]
+        sl = self.layout.slices()["A"]
+        self.lbx[sl] = 0.0
+        self.ubx[sl] = np.repeat(upper_bounds(skel.tau_lower, skel.tau_upper) / rng_first, S)
+        return ca.mtimes(self._A * ca.DM(np.tile(rng_first, (S, 1))), ca.DM(moment_matrix()))
 
     def _active(self, tau, q, F_scaled):
         """The muscles' part of the net generalised forces tau (S, 14) at joint angles q
@@ -697,7 +727,7 @@ class CompiledPhase:
         h = hashlib.sha256()
         # Balance blocks enter only where there are any: the keys of the stored seeds of
         # problems without them stay as they were.
-        sizes = {k: v for k, v in self.layout.sizes.items() if v or k not in ("B", "FB")}
+        sizes = {k: v for k, v in self.layout.sizes.items() if v or k not in ("B", "FB", "A")}
         h.update(repr((sizes, self.param_sizes, self.g_names)).encode())
         for a in (self.lbg, self.ubg, self.lbx, self.ubx):
             h.update(np.where(np.isfinite(a), np.round(a, 12), a).tobytes())
@@ -753,6 +783,9 @@ class CompiledPhase:
         lbx, ubx, ubg, lbg replace the problem's bounds for this solve (a first solve with
         some constraints held or released; success is judged against them)."""
         p = self.pack_params(params)
+        n_a = self.layout.sizes["A"]
+        if n_a and len(x0) == self.layout.size - n_a:  # a start without the muscles' moments
+            x0 = np.concatenate([x0, np.full(n_a, MUSCLE_START)])
         lbx = self.lbx if lbx is None else lbx
         ubx = self.ubx if ubx is None else ubx
         ubg = self.ubg if ubg is None else ubg

@@ -92,6 +92,11 @@ class Numerics:
     # muscles' force-velocity relation, deliversim.dynamics.strength): fast concentric motion
     # costs more. Off: the thesis's isometric normalisation.
     force_velocity: bool = False
+    # Two-joint muscles (gastrocnemius, rectus femoris, hamstrings; deliversim.dynamics
+    # .biarticular) as actuators of the effort besides the joints' own: a moment pair that
+    # one of them makes at once is charged once. Off: the thesis's joint-torque effort
+    # (docs/findings/carrying.md, "Two-joint muscles").
+    biarticular: bool = False
     # Weight of int (pelvis pitch acceleration / PELVIS_ACCELERATION_SCALE)^2 dt: people
     # hold the pelvis within a few degrees of tilt while walking, and without the term the
     # walking optimum rocks it from knot to knot (docs/findings/smooth_walking.md). 0: the
