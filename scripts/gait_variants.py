@@ -6,7 +6,9 @@ VARIANT is 'thesis' (the default model) or '+'-joined changes: 'passive' (Riener
 passive moments, Numerics.passive_moments), 'ankleDEG' (dorsiflexion limit DEG instead of
 20), 'heelS' (heel-off at fraction S of the step instead of tasks.carry.HEEL_OFF), 'toeS' (the
 trailing foot's toe-off at S instead of tasks.carry.TOE_OFF),
-'bi' (two-joint muscles in the effort, Numerics.biarticular),
+'bi' (two-joint muscles in the effort, Numerics.biarticular), 'tiprollS' (the
+trailing foot rolls off its toes' tip over the last S of the step before toe-off,
+CarrySettings.toe_roll),
 'fv' (the effort against the force-velocity strength, Numerics.force_velocity), 'accW'
 (the joint accelerations in the cost with weight W, Numerics.joint_acceleration),
 'tendonK' (the Achilles tendons' elastic moment in stance, K N m/rad, Numerics.ankle_tendon), 'nearM'
@@ -39,9 +41,10 @@ from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
 
 
 def _variant(base, numerics, name: str):
-    """(skeleton, numerics, heel landing, rocker end) of a variant; sets carry.HEEL_OFF as a
+    """(skeleton, numerics, heel landing, rocker end, toe roll) of a variant; sets carry.HEEL_OFF as a
     side effect."""
     skel, carry.HEEL_OFF, carry.TOE_OFF, rocker, heel = base, HEEL_OFF, TOE_OFF, carry.HEEL_ROCKER_END, False
+    toe_roll = 0.0
     gait.NEAR_EVENT_CLEARANCE = NEAR_EVENT_CLEARANCE
     for change in name.split("+"):
         if change.startswith("rates"):
@@ -57,6 +60,8 @@ def _variant(base, numerics, name: str):
             numerics = dataclasses.replace(numerics, ankle_tendon=float(change[6:]))
         elif change == "passive":
             numerics = dataclasses.replace(numerics, passive_moments=True)
+        elif change.startswith("tiproll"):
+            toe_roll = float(change[7:])
         elif change == "bi":
             numerics = dataclasses.replace(numerics, biarticular=True)
         elif change == "fv":
@@ -74,7 +79,7 @@ def _variant(base, numerics, name: str):
         elif change != "thesis":
             raise SystemExit(f"gait_variants: unknown change {change!r}")
     carry.carry_problem.cache_clear()
-    return skel, numerics, heel, rocker
+    return skel, numerics, heel, rocker, toe_roll
 
 
 HEEL_OFF, TOE_OFF = carry.HEEL_OFF, carry.TOE_OFF
@@ -97,8 +102,8 @@ def main() -> None:
     print(f"{'variant, start':<44}{'objective':>10}{'effort':>8}" + "".join(f"{k:>12}" for k in keys))
     print(f"{'normal walking':<62}" + "".join(f"{NORMAL[k]:>12}" for k in keys))
     for name in args.variants:
-        skel, numerics, heel, rocker = _variant(base, settings.numerics, name)
-        pb = carry.carry_problem(skel, numerics, heel, rocker)
+        skel, numerics, heel, rocker, toe_roll = _variant(base, settings.numerics, name)
+        pb = carry.carry_problem(skel, numerics, heel, rocker, toe_roll)
         starts = [("seed", (carry.NO_CAP,)), ("via 20 deg knee", (np.radians(20.0), carry.NO_CAP))]
         for start, caps in starts[: 1 if args.no_detour else 2]:
             params, x, label = dict(seed.params), seed.result.x, f"{name}, {start}"

@@ -52,7 +52,7 @@ def _run(args, kind: str) -> int:
     return validation_exit(out, args.validate)
 
 
-CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end", "join")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end", "join", "toe_roll")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -105,6 +105,9 @@ def add_walk_parsers(sub, add_outputs) -> None:
     )
     c.add_argument("--join", choices=JOINS, default="heel_strike", help="where a step ends: at heel strike, as in the "
                    "thesis (default), or at mid-stance, repeating C2 (needs --landing heel)", **store)
+    c.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the fraction of the step before toe-off "
+                   "that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; default 0: it pivots "
+                   "on its ball until toe-off, as in the thesis)", **store)
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
     c.set_defaults(func=lambda a: _run(a, "carry"))

@@ -139,7 +139,11 @@ class CarrySettings:
     touch-down) or 'heel' (on the heel, toes up, rolling down to flat: carry_problem),
     rocker_end: the fraction of the step by which a heel landing is flat (on a knot,
     0.1-0.6; 0.3 with lighter rates walks closest to people: docs/findings/carrying.md),
-    join: 'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins)."""
+    join: 'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins),
+    toe_roll: the fraction of the step before toe-off that the trailing foot rolls up about
+    its toes' tip, the toes leaving the floor from the ball forward (0: it pivots on the
+    ball until toe-off, as in the thesis; on a knot, below TOE_OFF; heel_strike joins only:
+    docs/findings/carrying.md, "Rolling off the toes")."""
 
     speed: float = 1.2
     weight: float = 80.0
@@ -148,6 +152,7 @@ class CarrySettings:
     landing: str = "flat"
     rocker_end: float = HEEL_ROCKER_END
     join: str = "heel_strike"
+    toe_roll: float = 0.0
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
@@ -181,6 +186,12 @@ class CarrySettings:
             raise UsageError(f"rocker_end = {self.rocker_end:g} with join = 'mid_stance' must be at most "
                              f"{MID_STANCE_ROCKER_MAX:g}: the heel lands half-way through the step and must be flat "
                              "before the step ends")
+        on_knot = abs(self.toe_roll * knots - round(self.toe_roll * knots)) < 1e-9
+        if not (0.0 <= self.toe_roll < TOE_OFF - 1e-9 and on_knot):
+            raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 to below "
+                             f"{TOE_OFF:g} (toe-off): the roll starts on a knot while the foot pivots on its ball")
+        if self.toe_roll and self.join != "heel_strike":
+            raise UsageError("toe_roll needs join = 'heel_strike' (the mid-stance step's roll is not built)")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(
@@ -233,18 +244,22 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
 
 
 def carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool = False,
-                  rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
-    """The compiled step (_carry_problem), built once per skeleton, numerics, landing and
-    rocker however they are passed (lru_cache alone keys f(s, n) and f(s, n, False) apart:
-    docs/findings/performance.md); rocker_end only matters for a heel landing."""
-    return _carry_problem(skel, numerics, bool(heel_landing), float(rocker_end) if heel_landing else HEEL_ROCKER_END)
+                  rocker_end: float = HEEL_ROCKER_END, toe_roll: float = 0.0) -> CompiledPhase:
+    """The compiled step (_carry_problem), built once per skeleton, numerics, landing, rocker
+    and toe roll however they are passed (lru_cache alone keys f(s, n) and f(s, n, False)
+    apart: docs/findings/performance.md); rocker_end only matters for a heel landing."""
+    rocker = float(rocker_end) if heel_landing else HEEL_ROCKER_END
+    return _carry_problem(skel, numerics, bool(heel_landing), rocker, float(toe_roll))
 
 
 @lru_cache(maxsize=4)
-def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocker_end: float) -> CompiledPhase:
+def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocker_end: float,
+                   toe_roll: float = 0.0) -> CompiledPhase:
     """The compiled step; heel_landing: the landing foot touches down on its heel, toes up,
     and rolls down about it until rocker_end (fraction of the step, on a knot; else flat, as
-    in the thesis). Parameters:
+    in the thesis); toe_roll: the trailing foot rolls up about its toes' tip over that
+    fraction of the step before toe-off (gait 'tip' mode; 0: on its ball until toe-off, as in
+    the thesis). Parameters:
     duration, box_mass, ankle_y (unused), step_length, discomfort_weight (c_j),
     stance_knee_cap (rad: bound on the right knee's flexion while its foot is down; NO_CAP
     except in the first solve of a cold start)."""
@@ -256,7 +271,9 @@ def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocke
     else:
         stance = [(0.0, HEEL_OFF, "flat"), (HEEL_OFF, 1.0, "pivot")]
     right = apply_schedule(pb, "r", stance, 0.0)
-    left = apply_schedule(pb, "l", [(0.0, TOE_OFF, "pivot"), (TOE_OFF, 1.0, "swing")], -L)
+    push = [(0.0, TOE_OFF - toe_roll, "pivot"), (TOE_OFF - toe_roll, TOE_OFF, "tip")] if toe_roll else [
+        (0.0, TOE_OFF, "pivot")]
+    left = apply_schedule(pb, "l", [*push, (TOE_OFF, 1.0, "swing")], -L)
     pb.set_force_bounds(contact_mask(right, left))
     u0, u1, du0, du1 = end_values(pb)
     shift = ca.DM.zeros(14)
@@ -330,16 +347,17 @@ def solve_carry(
     if settings.join == "mid_stance":
         raise UsageError("join = 'mid_stance' is solved by deliversim.tasks.carry_midstance.solve_step")
     box_mass = settings.weight / skel.gravity
-    if settings.landing == "heel" and x0 is None:
+    if (settings.landing == "heel" or settings.toe_roll) and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
-        # inputs (same variables; seeded), whose landing then rolls onto the heel. The flat
-        # step keeps the default objective terms: from the flat optimum of other terms the
-        # heel step ended on worse optima (docs/findings/carrying.md).
+        # inputs (same variables; seeded), whose landing then rolls onto the heel and whose
+        # push-off onto the toes' tip. The flat step keeps the default objective terms: from
+        # the flat optimum of other terms the heel step ended on worse optima
+        # (docs/findings/carrying.md).
         terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
         numerics = replace(settings.numerics, **terms, biarticular=False)  # solve() adds the muscles' block
-        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, numerics=numerics)
+        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0, numerics=numerics)
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
-    pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end)
+    pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end, settings.toe_roll)
     L = settings.length
     params = step_params(settings, box_mass)
     if x0 is not None:

@@ -27,7 +27,7 @@ from deliversim.tasks.problem import PhaseProblem, check_points
 SWING_CLEARANCE = 0.01  # m, contact points above the floor in mid-swing (model; real toe clearance is 1-2 cm)
 NEAR_EVENT_CLEARANCE = 0.002  # m, at samples half to one knot interval from lift-off or touch-down
 HEEL_PAD = 0.002  # m, how far a rolling heel may move: the heel pad's give (it compresses ~1 cm in people)
-LOADED = {"flat": ("heel", "ball", "toe"), "pivot": ("ball", "toe"), "swing": (), "heel": ("heel",)}
+LOADED = {"flat": ("heel", "ball", "toe"), "pivot": ("ball", "toe"), "swing": (), "heel": ("heel",), "tip": ("toe",)}
 
 
 def _u(pb: PhaseProblem, name: str) -> int:
@@ -108,6 +108,9 @@ def apply_schedule(pb: PhaseProblem, side: str, schedule, ball_y) -> np.ndarray:
         if mode == "heel":
             _heel_rocker(pb, side, rows, inside, (s0, s1), ball_y)
             continue
+        if mode == "tip":
+            _toe_rocker(pb, side, rows, inside, (s0, s1), ball_y)
+            continue
         if mode in ("flat", "pivot"):
             fix_ctrl(pb, bz, rows, 0.0)
             fix_ctrl(pb, tp, rows, 0.0)
@@ -151,6 +154,24 @@ def _heel_rocker(pb: PhaseProblem, side: str, rows, inside: np.ndarray, span, ba
     phi = U[:, fp]
     pb.constrain(f"heel_{side}_y", U[:, by] - (ball_y - d + d * ca.cos(phi)), -HEEL_PAD, HEEL_PAD)
     pb.constrain(f"heel_{side}_z", U[:, bz] + d * ca.sin(phi), 0.0, HEEL_PAD)
+
+
+def _toe_rocker(pb: PhaseProblem, side: str, rows, inside: np.ndarray, span, ball_y) -> None:
+    """Tip mode: the foot rolls up about its toes' tip, which rests where it lay while the
+    toes were flat (ball at ball_y): the toes pitch up (toe pitch >= 0), the heel stays up.
+    As in the heel mode the tip's place is nonlinear in (ball, pitch) and holds at the
+    samples and check points inside span within HEEL_PAD."""
+    by, bz, fp, tp = (_u(pb, f"{k}_{side}") for k in ("ball_y", "ball_z", "foot_pitch", "toe_pitch"))
+    d = pb.skel.lengths["toes"]  # m, the tip ahead of the ball along the toes
+    bound_ctrl(pb, tp, rows, 0.0, np.inf)
+    bound_ctrl(pb, fp, rows, 0.0, np.inf)
+    lay = pb.layout
+    s_mid = check_points(lay.n_samples, lay.checks_per_interval)
+    mid = np.flatnonzero((s_mid > span[0]) & (s_mid < span[1]))
+    U = ca.vertcat(ca.mtimes(ca.DM(pb.N0[np.flatnonzero(inside)]), pb.C), pb._M[list(mid), :])
+    phi = U[:, tp]
+    pb.constrain(f"tip_{side}_y", U[:, by] - (ball_y + d - d * ca.cos(phi)), -HEEL_PAD, HEEL_PAD)
+    pb.constrain(f"tip_{side}_z", U[:, bz] - d * ca.sin(phi), 0.0, HEEL_PAD)
 
 
 def contact_mask(loaded_r: np.ndarray, loaded_l: np.ndarray) -> np.ndarray:

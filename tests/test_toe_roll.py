@@ -1,0 +1,68 @@
+"""The push-off rolling off the toes' tip (CarrySettings.toe_roll, tasks.gait: tip mode)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from deliversim.cli_errors import UsageError
+from deliversim.dynamics.functions import CONTACT_KEYS
+from deliversim.tasks.carry import TOE_OFF, CarrySettings, carry_numerics, solve_carry
+from deliversim.tasks.dense import evaluate_phase
+from deliversim.tasks.gait import HEEL_PAD
+from deliversim.tasks.gait_measures import gait_table
+
+ROLL = 0.1
+
+
+def test_the_toe_roll_is_checked():
+    CarrySettings(toe_roll=ROLL).validate()
+    for bad in (0.15, TOE_OFF, -0.1):
+        with pytest.raises(UsageError, match="toe_roll"):
+            CarrySettings(toe_roll=bad).validate()
+    with pytest.raises(UsageError, match="heel_strike"):
+        CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL).validate()
+
+
+@pytest.fixture(scope="module")
+def human(skeleton):
+    """The most human step found (docs/findings/carrying.md, "Rolling off the toes"):
+    heel landing, roll-down to 0.3, light rates, passive moments, joint accelerations,
+    the Achilles tendon, and the push-off's roll off the toes."""
+    num = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, passive_moments=True,
+                  joint_acceleration=0.01, ankle_tendon=600.0)
+    settings = CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, numerics=num)
+    return solve_carry(skeleton, settings)
+
+
+def test_the_trailing_foot_rolls_about_its_resting_toe_tip_and_only_the_tip_is_loaded(human):
+    r = human.result
+    assert r.success and r.max_violation <= 1e-6
+    T = r.duration
+    t = np.linspace((TOE_OFF - ROLL) * T, TOE_OFF * T, 201)  # between the samples and check points too
+    m = evaluate_phase(human, t)
+    pts = m.points()
+    rest = pts["toe_l"][0]
+    drift = np.abs(pts["toe_l"] - rest).max(axis=0)
+    assert drift[0] <= HEEL_PAD + 5e-4 and drift[1] <= HEEL_PAD + 5e-4, drift
+    assert pts["ball_l"][-1, 1] > 2 * HEEL_PAD  # the toes pitch up: the ball is off the floor by toe-off
+    assert np.all(np.diff(pts["ball_l"][:, 1]) >= -1e-6)  # and rises all along the roll
+    for k, (side, name) in enumerate(CONTACT_KEYS):
+        if side == "l" and name != "toe":
+            assert np.all(m.f_contact[1:-1, 2 * k : 2 * k + 2] == 0.0), name
+    assert m.f_contact[1:-1, 2 * CONTACT_KEYS.index(("l", "toe")) + 1].max() > 50.0  # the tip pushes off
+
+
+def test_rolling_off_the_toes_walks_within_normal_walking_at_the_thesis_defaults(skeleton, human):
+    """Issue 15, item 4 at 80 N, 1.2 m/s, on the dense output: loading knee <= 25 deg, swing
+    knee 55-70, hip range <= 50; knee, hip and ankle speeds <= 8, 5, 7 rad/s; a double-humped
+    vertical GRF of at most 1.4 body-plus-box weights."""
+    t = gait_table(skeleton, human)
+    assert t["stance knee"] <= 25.0
+    assert 55.0 <= t["swing knee"] <= 70.0
+    assert t["hip range"] <= 50.0
+    assert t["knee rad/s"] <= 8.0 and t["hip rad/s"] <= 5.0 and t["ankle rad/s"] <= 7.0
+    assert max(t["GRF peak 1"], t["GRF peak 2"]) <= 1.4
+    assert t["GRF extrema"] == 3 and t["GRF trough"] < min(t["GRF peak 1"], t["GRF peak 2"]) - 0.1
