@@ -2,17 +2,17 @@
 
     .venv/bin/python scripts/gait_kinematics.py [--discomfort C_J] [--landing flat|heel] [--join heel_strike|mid_stance]
         [--rocker-end S] [--rates W] [--passive] [--force-velocity] [--acceleration W] [--tendon K] [--biarticular]
-        [--toe-roll S]
+        [--toe-roll S] [--pelvis-tilt DEG]
 
-The last eight select the model: the heel roll-down's end (CarrySettings.rocker_end), the
+The last nine select the model: the heel roll-down's end (CarrySettings.rocker_end), the
 force- and torque-rate weights (Numerics.force_rate, torque_rate), the passive joint
 moments (Numerics.passive_moments), the force-velocity strength (Numerics.force_velocity),
 the joint accelerations' weight (Numerics.joint_acceleration), the Achilles tendons'
-stiffness (Numerics.ankle_tendon, N m/rad), the two-joint muscles (Numerics.biarticular) and the
-push-off's roll off the toes' tip (CarrySettings.toe_roll);
-the most human step found is `--landing heel
---rocker-end 0.3 --rates 1e-4 --passive --acceleration 0.01 --tendon 600`
-(docs/findings/carrying.md, "An elastic Achilles tendon").
+stiffness (Numerics.ankle_tendon, N m/rad), the two-joint muscles (Numerics.biarticular),
+the push-off's roll off the toes' tip (CarrySettings.toe_roll) and the pelvis's bound
+(CarrySettings.pelvis_tilt, deg); the most human step found is `--landing heel
+--rocker-end 0.3 --rates 1e-4 --passive --acceleration 0.01 --tendon 600 --toe-roll 0.1
+--pelvis-tilt 5` (docs/findings/carrying.md, "Rolling off the toes").
 
 For the thesis cases (80 N at 1.0 / 1.2 / 1.4 m/s, 160 N at 1.2 m/s) it solves the step
 (warm-started from the seeds) and evaluates it at 1 kHz from the solution
@@ -65,6 +65,7 @@ def main() -> None:
     ap.add_argument("--tendon", type=float, default=0.0, metavar="K", help="Achilles tendon stiffness, N m/rad")
     ap.add_argument("--biarticular", action="store_true", help="two-joint muscles in the effort")
     ap.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the push-off's roll off the toes' tip")
+    ap.add_argument("--pelvis-tilt", type=float, default=30.0, metavar="DEG", help="the pelvis pitch's bound (deg)")
     args = ap.parse_args()
     num = replace(carry_numerics(), passive_moments=args.passive, force_velocity=args.force_velocity,
                   joint_acceleration=args.acceleration, ankle_tendon=args.tendon,
@@ -77,7 +78,8 @@ def main() -> None:
     print(f"{'normal walking':<24}" + "".join(f"{v:>{width}}" for v in NORMAL.values()))
     for weight, speed in CASES:
         settings = CarrySettings(speed=speed, weight=weight, discomfort=args.discomfort, landing=args.landing,
-                                 join=args.join, rocker_end=args.rocker_end, toe_roll=args.toe_roll, numerics=num)
+                                 join=args.join, rocker_end=args.rocker_end, toe_roll=args.toe_roll,
+                                 pelvis_tilt=args.pelvis_tilt, numerics=num)
         o = solve_step(skel, settings)
         t = gait_table(skel, o)
         label = f"{weight:.0f} N {speed} m/s {o.extra['step_length_m']:.2f} m"

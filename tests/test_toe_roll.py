@@ -66,3 +66,27 @@ def test_rolling_off_the_toes_walks_within_normal_walking_at_the_thesis_defaults
     assert t["knee rad/s"] <= 8.0 and t["hip rad/s"] <= 5.0 and t["ankle rad/s"] <= 7.0
     assert max(t["GRF peak 1"], t["GRF peak 2"]) <= 1.4
     assert t["GRF extrema"] == 3 and t["GRF trough"] < min(t["GRF peak 1"], t["GRF peak 2"]) - 0.1
+
+
+def test_the_pelvis_tilt_bound_is_checked():
+    CarrySettings(pelvis_tilt=5.0).validate()
+    for bad in (0.5, 31.0):
+        with pytest.raises(UsageError, match="pelvis tilt"):
+            CarrySettings(pelvis_tilt=bad).validate()
+
+
+def test_the_pelvis_held_near_upright_costs_almost_nothing_and_flexes_the_hips(skeleton, human):
+    """The step's pelvis leans back at its optimum (a flat direction of the objective: the
+    thighs' absolute angles are people's either way); bounded at 5 deg it stays within the
+    bound, costs less than 2 % more, and the hips' angles move towards people's flexion."""
+    num = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, passive_moments=True,
+                  joint_acceleration=0.01, ankle_tendon=600.0)
+    settings = CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, pelvis_tilt=5.0, numerics=num)
+    upright = solve_carry(skeleton, settings, x0=human.extra["x"])  # from the free pelvis's optimum
+    r, free = upright.result, human.result
+    assert r.success and r.max_violation <= 1e-6
+    assert np.abs(np.degrees(r.q[:, 2])).max() <= 5.0 + 1e-6
+    assert np.abs(np.degrees(free.q[:, 2])).max() > 5.0  # the bound acts
+    assert r.objective <= 1.02 * free.objective
+    hips = [6, 10]
+    assert np.degrees(-r.q[:, hips]).max() >= np.degrees(-free.q[:, hips]).max() + 5.0  # more hip flexion

@@ -52,7 +52,8 @@ def _run(args, kind: str) -> int:
     return validation_exit(out, args.validate)
 
 
-CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end", "join", "toe_roll")
+CARRY_KEYS = ("speed", "weight", "step_length", "discomfort", "landing", "rocker_end", "join", "toe_roll",
+              "pelvis_tilt")
 DELIVER_KEYS = (
     "weight",
     "d1",
@@ -108,6 +109,9 @@ def add_walk_parsers(sub, add_outputs) -> None:
     c.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the fraction of the step before toe-off "
                    "that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; default 0: it pivots "
                    "on its ball until toe-off, as in the thesis)", **store)
+    c.add_argument("--pelvis-tilt", type=float, default=30.0, metavar="DEG", help="the bound on the pelvis's pitch "
+                   "while walking (deg, 1-30; default 30, the data file's; people's stays within a few degrees)",
+                   **store)
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
     c.set_defaults(func=lambda a: _run(a, "carry"))

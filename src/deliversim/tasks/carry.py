@@ -143,7 +143,9 @@ class CarrySettings:
     toe_roll: the fraction of the step before toe-off that the trailing foot rolls up about
     its toes' tip, the toes leaving the floor from the ball forward (0: it pivots on the
     ball until toe-off, as in the thesis; on a knot, below TOE_OFF; heel_strike joins only:
-    docs/findings/carrying.md, "Rolling off the toes")."""
+    docs/findings/carrying.md, "Rolling off the toes"), pelvis_tilt: the bound on the pelvis's
+    pitch while walking (deg; 30, the data file's, by default; people's pelvis stays within
+    a few degrees of its standing tilt: docs/findings/carrying.md, "The pelvis's tilt")."""
 
     speed: float = 1.2
     weight: float = 80.0
@@ -153,6 +155,7 @@ class CarrySettings:
     rocker_end: float = HEEL_ROCKER_END
     join: str = "heel_strike"
     toe_roll: float = 0.0
+    pelvis_tilt: float = float(np.degrees(PELVIS_TILT_BOUND))
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
@@ -190,6 +193,7 @@ class CarrySettings:
         if not (0.0 <= self.toe_roll < TOE_OFF - 1e-9 and on_knot):
             raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 to below "
                              f"{TOE_OFF:g} (toe-off): the roll starts on a knot while the foot pivots on its ball")
+        _check_range("pelvis tilt bound", self.pelvis_tilt, 1.0, float(np.degrees(PELVIS_TILT_BOUND)), "deg")
         if self.toe_roll and self.join != "heel_strike":
             raise UsageError("toe_roll needs join = 'heel_strike' (the mid-stance step's roll is not built)")
         cadence = 60.0 * self.speed / self.length
@@ -244,22 +248,24 @@ def hold_box(pb: PhaseProblem, band: bool = True) -> None:
 
 
 def carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool = False,
-                  rocker_end: float = HEEL_ROCKER_END, toe_roll: float = 0.0) -> CompiledPhase:
-    """The compiled step (_carry_problem), built once per skeleton, numerics, landing, rocker
-    and toe roll however they are passed (lru_cache alone keys f(s, n) and f(s, n, False)
-    apart: docs/findings/performance.md); rocker_end only matters for a heel landing."""
+                  rocker_end: float = HEEL_ROCKER_END, toe_roll: float = 0.0,
+                  pelvis_tilt: float = PELVIS_TILT_BOUND) -> CompiledPhase:
+    """The compiled step (_carry_problem), built once per skeleton, numerics, landing, rocker,
+    toe roll and pelvis bound (rad) however they are passed (lru_cache alone keys f(s, n) and
+    f(s, n, False) apart: docs/findings/performance.md); rocker_end only matters for a heel
+    landing."""
     rocker = float(rocker_end) if heel_landing else HEEL_ROCKER_END
-    return _carry_problem(skel, numerics, bool(heel_landing), rocker, float(toe_roll))
+    return _carry_problem(skel, numerics, bool(heel_landing), rocker, float(toe_roll), float(pelvis_tilt))
 
 
 @lru_cache(maxsize=4)
 def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocker_end: float,
-                   toe_roll: float = 0.0) -> CompiledPhase:
+                   toe_roll: float = 0.0, pelvis_tilt: float = PELVIS_TILT_BOUND) -> CompiledPhase:
     """The compiled step; heel_landing: the landing foot touches down on its heel, toes up,
     and rolls down about it until rocker_end (fraction of the step, on a knot; else flat, as
     in the thesis); toe_roll: the trailing foot rolls up about its toes' tip over that
     fraction of the step before toe-off (gait 'tip' mode; 0: on its ball until toe-off, as in
-    the thesis). Parameters:
+    the thesis); pelvis_tilt: |pelvis pitch| <= it (rad). Parameters:
     duration, box_mass, ankle_y (unused), step_length, discomfort_weight (c_j),
     stance_knee_cap (rad: bound on the right knee's flexion while its foot is down; NO_CAP
     except in the first solve of a cold start)."""
@@ -303,7 +309,7 @@ def _carry_problem(skel: Skeleton, numerics: Numerics, heel_landing: bool, rocke
     pb.equal("symmetry_qdd_upper", dd1 - dd0)
     repeat_forces_mirrored(pb)
     hold_box(pb)
-    limit_pelvis_tilt(pb)
+    limit_pelvis_tilt(pb, pelvis_tilt)
     rot = pb.coords.names.index("global_rot")
     pb.constrain("pelvis_rock", pb.C[1:, rot] - pb.C[0, rot], -PELVIS_ROCK, PELVIS_ROCK)
     trunk = pb.C[:, rot] + pb.C[:, rot + 1]  # global_rot + spine
@@ -347,7 +353,8 @@ def solve_carry(
     if settings.join == "mid_stance":
         raise UsageError("join = 'mid_stance' is solved by deliversim.tasks.carry_midstance.solve_step")
     box_mass = settings.weight / skel.gravity
-    if (settings.landing == "heel" or settings.toe_roll) and x0 is None:
+    tilt = float(np.radians(settings.pelvis_tilt))
+    if (settings.landing == "heel" or settings.toe_roll or tilt < PELVIS_TILT_BOUND - 1e-12) and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
         # inputs (same variables; seeded), whose landing then rolls onto the heel and whose
         # push-off onto the toes' tip. The flat step keeps the default objective terms: from
@@ -355,9 +362,11 @@ def solve_carry(
         # (docs/findings/carrying.md).
         terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
         numerics = replace(settings.numerics, **terms, biarticular=False)  # solve() adds the muscles' block
-        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0, numerics=numerics)
+        flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0,
+                       pelvis_tilt=float(np.degrees(PELVIS_TILT_BOUND)), numerics=numerics)
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
-    pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end, settings.toe_roll)
+    pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end, settings.toe_roll,
+                       tilt)
     L = settings.length
     params = step_params(settings, box_mass)
     if x0 is not None:
