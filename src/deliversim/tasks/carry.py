@@ -80,7 +80,8 @@ BOX_BAND = 0.03  # m, how far the hand may drift from its mean offset to the pel
 BOX_OFFSET_BOUNDS = {"d": (0.20, 0.50), "h": (0.05, 0.40)}
 # rad, |pelvis pitch| while walking, as in the data file (the thesis locks it at 0; tighter
 # bounds give steps the start cannot reach: docs/findings/carrying.md).
-PELVIS_TILT_BOUND = np.radians(30.0)
+PELVIS_TILT_DEG = 30.0  # deg, the data file's bound on the pelvis's pitch (CarrySettings.pelvis_tilt)
+PELVIS_TILT_BOUND = np.radians(PELVIS_TILT_DEG)
 # rad, how far the pelvis pitch moves in a step from heel strike: a 4 deg range, as in normal
 # walking (Winter 1991); without it the pelvis rocks 20-25 deg (docs/findings/carrying.md).
 PELVIS_ROCK = np.radians(2.0)
@@ -155,7 +156,7 @@ class CarrySettings:
     rocker_end: float = HEEL_ROCKER_END
     join: str = "heel_strike"
     toe_roll: float = 0.0
-    pelvis_tilt: float = float(np.degrees(PELVIS_TILT_BOUND))
+    pelvis_tilt: float = PELVIS_TILT_DEG
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
@@ -193,7 +194,7 @@ class CarrySettings:
         if not (0.0 <= self.toe_roll < TOE_OFF - 1e-9 and on_knot):
             raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 to below "
                              f"{TOE_OFF:g} (toe-off): the roll starts on a knot while the foot pivots on its ball")
-        _check_range("pelvis tilt bound", self.pelvis_tilt, 1.0, float(np.degrees(PELVIS_TILT_BOUND)), "deg")
+        _check_range("pelvis tilt bound", self.pelvis_tilt, 1.0, PELVIS_TILT_DEG, "deg")
         if self.toe_roll and self.join != "heel_strike":
             raise UsageError("toe_roll needs join = 'heel_strike' (the mid-stance step's roll is not built)")
         cadence = 60.0 * self.speed / self.length
@@ -354,7 +355,7 @@ def solve_carry(
         raise UsageError("join = 'mid_stance' is solved by deliversim.tasks.carry_midstance.solve_step")
     box_mass = settings.weight / skel.gravity
     tilt = float(np.radians(settings.pelvis_tilt))
-    if (settings.landing == "heel" or settings.toe_roll or tilt < PELVIS_TILT_BOUND - 1e-12) and x0 is None:
+    if (settings.landing == "heel" or settings.toe_roll or settings.pelvis_tilt < PELVIS_TILT_DEG) and x0 is None:
         # No stored seeds for this structure: start from the flat-footed step of the same
         # inputs (same variables; seeded), whose landing then rolls onto the heel and whose
         # push-off onto the toes' tip. The flat step keeps the default objective terms: from
@@ -363,7 +364,7 @@ def solve_carry(
         terms = {k: getattr(carry_numerics(), k) for k in OBJECTIVE_TERMS}
         numerics = replace(settings.numerics, **terms, biarticular=False)  # solve() adds the muscles' block
         flat = replace(settings, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0,
-                       pelvis_tilt=float(np.degrees(PELVIS_TILT_BOUND)), numerics=numerics)
+                       pelvis_tilt=PELVIS_TILT_DEG, numerics=numerics)
         x0 = solve_carry(skel, flat, exclude_seeds=exclude_seeds).extra["x"]
     pb = carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end, settings.toe_roll,
                        tilt)
