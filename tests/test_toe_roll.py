@@ -22,8 +22,7 @@ def test_the_toe_roll_is_checked():
     for bad in (0.15, TOE_OFF, -0.1):
         with pytest.raises(UsageError, match="toe_roll"):
             CarrySettings(toe_roll=bad).validate()
-    with pytest.raises(UsageError, match="heel_strike"):
-        CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL).validate()
+    CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL).validate()
 
 
 @pytest.fixture(scope="module")
@@ -90,3 +89,22 @@ def test_the_pelvis_held_near_upright_costs_almost_nothing_and_flexes_the_hips(s
     assert r.objective <= 1.02 * free.objective
     hips = [6, 10]
     assert np.degrees(-r.q[:, hips]).max() >= np.degrees(-free.q[:, hips]).max() + 5.0  # more hip flexion
+
+
+def test_the_mid_stance_step_rolls_off_the_toes_too(skeleton):
+    """The C2 step (join = 'mid_stance'): its trailing (right) foot rolls about its resting
+    toe tip over the last ROLL of its stance, only the tip loaded."""
+    from deliversim.tasks.carry_midstance import STANCE_LIFT_OFF, solve_step
+
+    o = solve_step(skeleton, CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL))
+    r = o.result
+    assert r.success and r.max_violation <= 1e-6
+    t = np.linspace((STANCE_LIFT_OFF - ROLL) * r.duration, STANCE_LIFT_OFF * r.duration, 201)
+    m = evaluate_phase(o, t)
+    pts = m.points()
+    drift = np.abs(pts["toe_r"] - pts["toe_r"][0]).max(axis=0)
+    assert drift[0] <= HEEL_PAD + 5e-4 and drift[1] <= HEEL_PAD + 5e-4, drift
+    assert pts["ball_r"][-1, 1] > 2 * HEEL_PAD
+    for k, (side, name) in enumerate(CONTACT_KEYS):
+        if side == "r" and name != "toe":
+            assert np.all(m.f_contact[1:-1, 2 * k : 2 * k + 2] == 0.0), name

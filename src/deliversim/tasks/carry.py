@@ -143,7 +143,7 @@ class CarrySettings:
     join: 'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins),
     toe_roll: the fraction of the step before toe-off that the trailing foot rolls up about
     its toes' tip, the toes leaving the floor from the ball forward (0: it pivots on the
-    ball until toe-off, as in the thesis; on a knot, below TOE_OFF; heel_strike joins only:
+    ball until toe-off, as in the thesis; on a knot, below TOE_OFF:
     docs/findings/carrying.md, "Rolling off the toes"), pelvis_tilt: the bound on the pelvis's
     pitch while walking (deg; 30, the data file's, by default; people's pelvis stays within
     a few degrees of its standing tilt: docs/findings/carrying.md, "The pelvis's tilt")."""
@@ -195,8 +195,6 @@ class CarrySettings:
             raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 to below "
                              f"{TOE_OFF:g} (toe-off): the roll starts on a knot while the foot pivots on its ball")
         _check_range("pelvis tilt bound", self.pelvis_tilt, 1.0, PELVIS_TILT_DEG, "deg")
-        if self.toe_roll and self.join != "heel_strike":
-            raise UsageError("toe_roll needs join = 'heel_strike' (the mid-stance step's roll is not built)")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:
             raise UsageError(

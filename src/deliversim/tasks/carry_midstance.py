@@ -28,6 +28,8 @@ from deliversim.tasks.carry import (
     HEEL_ROCKER_END,
     LEG_DOFS,
     PELVIS_ROCK,
+    PELVIS_TILT_BOUND,
+    PELVIS_TILT_DEG,
     TRUNK_ROCK,
     CarrySettings,
     hold_box,
@@ -61,22 +63,27 @@ STANCE_HEEL_OFF, STANCE_LIFT_OFF = 0.2, 0.7  # the right foot's events (0.7 and 
 REPEATED_ACCELERATIONS = (3, 4, 6, 7, 8, 9, 10, 11, 12, 13)
 
 
-def mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
+def mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float = HEEL_ROCKER_END,
+                       toe_roll: float = 0.0, pelvis_tilt: float = PELVIS_TILT_BOUND) -> CompiledPhase:
     """The compiled mid-stance step (_mid_stance_problem, built once however it is called)."""
-    return _mid_stance_problem(skel, numerics, float(rocker_end))
+    return _mid_stance_problem(skel, numerics, float(rocker_end), float(toe_roll), float(pelvis_tilt))
 
 
 @lru_cache(maxsize=4)
-def _mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float) -> CompiledPhase:
+def _mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float, toe_roll: float = 0.0,
+                        pelvis_tilt: float = PELVIS_TILT_BOUND) -> CompiledPhase:
     """The compiled mid-stance step, its heel rolling down over rocker_end of a step from the
-    landing (CarrySettings.rocker_end). Parameters as the heel-strike step's (tasks.carry:
-    duration, box_mass, ankle_y, step_length, discomfort_weight, stance_knee_cap: a bound on
+    landing (CarrySettings.rocker_end), the trailing foot rolling off its toes' tip over
+    toe_roll before lift-off (CarrySettings.toe_roll), |pelvis pitch| <= pelvis_tilt (rad).
+    Parameters as the heel-strike step's (tasks.carry: duration, box_mass, ankle_y,
+    step_length, discomfort_weight, stance_knee_cap: a bound on
     the stance knees' flexion while the foot is down, NO_CAP when solving)."""
     pb = walking_phase(skel, numerics)
     L = pb.param("step_length")
     rocker_end = HALF + rocker_end
+    roll = [(STANCE_LIFT_OFF - toe_roll, STANCE_LIFT_OFF, "tip")] if toe_roll else []
     right = apply_schedule(
-        pb, "r", [(0.0, STANCE_HEEL_OFF, "flat"), (STANCE_HEEL_OFF, STANCE_LIFT_OFF, "pivot"),
+        pb, "r", [(0.0, STANCE_HEEL_OFF, "flat"), (STANCE_HEEL_OFF, STANCE_LIFT_OFF - toe_roll, "pivot"), *roll,
                   (STANCE_LIFT_OFF, 1.0, "swing")], 0.0)  # fmt: skip
     left = apply_schedule(pb, "l", [(0.0, HALF, "swing"), (HALF, rocker_end, "heel"), (rocker_end, 1.0, "flat")], L)
     pb.set_force_bounds(contact_mask(right, left))
@@ -100,7 +107,7 @@ def _mid_stance_problem(skel: Skeleton, numerics: Numerics, rocker_end: float) -
     boundary_equal(pb, "symmetry_qdd", (dd1 - mirror_u(dd0))[keep], rows(3, keep))
     repeat_forces_mirrored(pb)
     hold_box(pb)
-    limit_pelvis_tilt(pb)
+    limit_pelvis_tilt(pb, pelvis_tilt)
     # The pelvis and the trunk within PELVIS_ROCK and TRUNK_ROCK of their mean over the step
     # (the heel-strike step measures from heel strike; here s = 0 is mid-stance).
     rot = pb.coords.names.index("global_rot")
@@ -151,14 +158,16 @@ def solve_mid_stance(
     smooth_walking.md, "Its cold path"); x0, a guess of the heel-strike step with these
     settings' landing, starts that step instead. Raises SolveFailedError when IPOPT fails."""
     settings.validate()
-    pb = mid_stance_problem(skel, settings.numerics, settings.rocker_end)
+    pb = mid_stance_problem(skel, settings.numerics, settings.rocker_end, settings.toe_roll,
+                            float(np.radians(settings.pelvis_tilt)))
     box_mass = settings.weight / skel.gravity
     params = step_params(settings, box_mass)
 
     def from_heel_strike():
         heel_strike = replace(settings, join="heel_strike")
-        if x0 is None:  # a flat landing has no roll-down
-            heel_strike = replace(heel_strike, landing="flat", rocker_end=HEEL_ROCKER_END)
+        if x0 is None:  # a flat landing has no roll-down; the seeded step, without the toe roll
+            heel_strike = replace(heel_strike, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0,
+                                  pelvis_tilt=PELVIS_TILT_DEG)
         step = solve_carry(skel, heel_strike, x0, exclude_seeds)
         return shifted_half_a_step(step, pb, settings.length)
 
