@@ -45,7 +45,6 @@ from deliversim.tasks.carry_midstance import solve_step
 from deliversim.tasks.gait_measures import NORMAL, gait_table
 
 CASES = [(80.0, 1.0), (80.0, 1.2), (80.0, 1.4), (160.0, 1.2)]
-__all__ = ["CASES", "NORMAL", "gait_table"]  # gait_variants.py imports them from here
 
 
 def _digits(key: str) -> int:

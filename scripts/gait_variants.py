@@ -36,8 +36,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from deliversim import load_skeleton  # noqa: E402
 from deliversim.tasks import carry, gait  # noqa: E402
+from deliversim.tasks.gait_measures import NORMAL, gait_table  # noqa: E402
 from deliversim.tasks.lift import PhaseOutcome  # noqa: E402
-from gait_kinematics import NORMAL, _digits, gait_table  # noqa: E402
+from gait_kinematics import _digits  # noqa: E402
 
 
 def _variant(base, numerics, name: str):

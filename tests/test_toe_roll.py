@@ -25,15 +25,18 @@ def test_the_toe_roll_is_checked():
     CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL).validate()
 
 
-@pytest.fixture(scope="module")
-def human(skeleton):
+def human_settings(**kw) -> CarrySettings:
     """The most human step found (docs/findings/carrying.md, "Rolling off the toes"):
     heel landing, roll-down to 0.3, light rates, passive moments, joint accelerations,
-    the Achilles tendon, and the push-off's roll off the toes."""
+    the Achilles tendon, and the push-off's roll off the toes; kw: other fields."""
     num = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, passive_moments=True,
                   joint_acceleration=0.01, ankle_tendon=600.0)
-    settings = CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, numerics=num)
-    return solve_carry(skeleton, settings)
+    return CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, numerics=num, **kw)
+
+
+@pytest.fixture(scope="module")
+def human(skeleton):
+    return solve_carry(skeleton, human_settings())
 
 
 def test_the_trailing_foot_rolls_about_its_resting_toe_tip_and_only_the_tip_is_loaded(human):
@@ -78,10 +81,7 @@ def test_the_pelvis_held_near_upright_costs_almost_nothing_and_flexes_the_hips(s
     """The step's pelvis leans back at its optimum (a flat direction of the objective: the
     thighs' absolute angles are people's either way); bounded at 5 deg it stays within the
     bound, costs less than 2 % more, and the hips' angles move towards people's flexion."""
-    num = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, passive_moments=True,
-                  joint_acceleration=0.01, ankle_tendon=600.0)
-    settings = CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, pelvis_tilt=5.0, numerics=num)
-    upright = solve_carry(skeleton, settings, x0=human.extra["x"])  # from the free pelvis's optimum
+    upright = solve_carry(skeleton, human_settings(pelvis_tilt=5.0), x0=human.extra["x"])  # from the free optimum
     r, free = upright.result, human.result
     assert r.success and r.max_violation <= 1e-6
     assert np.abs(np.degrees(r.q[:, 2])).max() <= 5.0 + 1e-6
