@@ -242,8 +242,8 @@ def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monke
     from deliversim.tasks.lift import SolveFailedError
     from deliversim.tasks.transition import transition_numerics
 
-    def starved(kind):
-        num = transition_numerics(kind)
+    def starved(kind, walking=None):
+        num = transition_numerics(kind, walking)
         return replace(num, max_iter=1) if kind == "stop" else num
 
     monkeypatch.setattr(deliver, "transition_numerics", starved)

@@ -70,6 +70,9 @@ DELIVER_KEYS = (
     "unload_duration",
     "landing",
     "join",
+    "rocker_end",
+    "toe_roll",
+    "pelvis_tilt",
 )
 
 
@@ -95,23 +98,9 @@ def add_walk_parsers(sub, add_outputs) -> None:
         help="touch-down: flat, as in the thesis (default), or on the heel with the toes up, rolling down to flat",
         **store,
     )
-    c.add_argument(
-        "--rocker-end",
-        type=float,
-        default=0.2,
-        metavar="S",
-        help="with --landing heel: the fraction of the step by which the foot is flat (a multiple of 0.1, "
-        "default 0.2; 0.3 with [numerics] force_rate = torque_rate = 1e-4 is the most human step found)",
-        **store,
-    )
     c.add_argument("--join", choices=JOINS, default="heel_strike", help="where a step ends: at heel strike, as in the "
                    "thesis (default), or at mid-stance, repeating C2 (needs --landing heel)", **store)
-    c.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the fraction of the step before toe-off "
-                   "that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; default 0: it pivots "
-                   "on its ball until toe-off, as in the thesis)", **store)
-    c.add_argument("--pelvis-tilt", type=float, default=30.0, metavar="DEG", help="the bound on the pelvis's pitch "
-                   "while walking (deg, 1-30; default 30, the data file's; people's stays within a few degrees)",
-                   **store)
+    _foot_options(c, store)
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
     c.set_defaults(func=lambda a: _run(a, "carry"))
@@ -157,10 +146,31 @@ def add_walk_parsers(sub, add_outputs) -> None:
         "where every join of the delivery is C2 (accelerations and contact forces continuous)",
         **store,
     )
-    d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver], [body]; options win")
+    _foot_options(d, store, " (with --join mid_stance: in the transitions' push-offs too)")
+    d.add_argument("--config", metavar="FILE.toml", help="inputs from a TOML file: [deliver], [numerics] (the walking "
+                   "phases'), [body]; options win")
     add_body_options(d)
     add_outputs(d, "runs/deliver")
     d.set_defaults(func=lambda a: _run(a, "deliver"))
+
+
+def _foot_options(p: argparse.ArgumentParser, store: dict, roll_note: str = "") -> None:
+    """--rocker-end, --toe-roll, --pelvis-tilt (CarrySettings.rocker_end, toe_roll, pelvis_tilt)."""
+    p.add_argument(
+        "--rocker-end",
+        type=float,
+        default=0.2,
+        metavar="S",
+        help="with --landing heel: the fraction of the step by which the foot is flat (a multiple of 0.1, "
+        "default 0.2; 0.3 with [numerics] force_rate = torque_rate = 1e-4 is the most human step found)",
+        **store,
+    )
+    p.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the fraction of the step before toe-off "
+                   "that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; default 0: it pivots "
+                   f"on its ball until toe-off, as in the thesis){roll_note}", **store)
+    p.add_argument("--pelvis-tilt", type=float, default=30.0, metavar="DEG", help="the bound on the pelvis's pitch "
+                   "while walking (deg, 1-30; default 30, the data file's; people's stays within a few degrees)",
+                   **store)
 
 
 def _walk_options(p: argparse.ArgumentParser, store: dict, speed_note: str = "") -> None:

@@ -32,9 +32,11 @@ from deliversim.tasks import deliver_mid, progress, threads, workers
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
     HEEL_ROCKER_END,
+    PELVIS_TILT_DEG,
     THESIS_LEG_LENGTH,
     TOE_OFF,
     CarrySettings,
+    carry_numerics,
     carry_problem,
     solve_carry,
     to_walking_motion,
@@ -47,7 +49,7 @@ from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, 
 from deliversim.tasks.problem import CompiledPhase, SolveResult
 from deliversim.tasks.refine import ROOT_RESIDUAL_STEPS, coarse_first, coarse_numerics, through_balance
 from deliversim.tasks.seeds import nearest, seeds_enabled, solve_from_seed_or_guess, with_first_solve
-from deliversim.tasks.settings import LiftSettings
+from deliversim.tasks.settings import LiftSettings, Numerics
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
     START_LEFT,
@@ -91,6 +93,13 @@ class DeliverySettings:
     unload_duration: float = 1.0
     landing: str = "flat"  # the carrying step's touch-down (CarrySettings.landing); 'heel': see stop_kind
     join: str = "heel_strike"  # where the walking phases join (CarrySettings.join); 'mid_stance': tasks.deliver_mid
+    rocker_end: float = HEEL_ROCKER_END  # CarrySettings.rocker_end (a heel landing's roll-down)
+    toe_roll: float = 0.0  # CarrySettings.toe_roll, in the step and the mid-stance transitions' push-offs
+    pelvis_tilt: float = PELVIS_TILT_DEG  # deg, CarrySettings.pelvis_tilt (the carrying step's)
+    # The walking phases' numerics (the carrying step's; the transitions take its objective
+    # terms and model options on their own grid: transition.transition_numerics). The lift
+    # and the unload keep the thesis's (LiftSettings).
+    numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
     @property
@@ -114,14 +123,15 @@ class DeliverySettings:
     @property
     def stop_from(self) -> float:
         """Where in a carrying step (fraction) the stop transition starts."""
-        return HEEL_ROCKER_END if self.landing == "heel" and self.join == "heel_strike" else 0.0
+        return self.rocker_end if self.landing == "heel" and self.join == "heel_strike" else 0.0
 
     def lift(self) -> LiftSettings:
         return LiftSettings(self.d1, self.h1, self.d2, self.h2, self.weight, self.lift_duration)
 
     def carry(self) -> CarrySettings:
         return CarrySettings(self.speed, self.weight, self.step_length, self.discomfort, leg_length=self.leg_length,
-                             landing=self.landing, join=self.join)
+                             landing=self.landing, join=self.join, rocker_end=self.rocker_end,
+                             toe_roll=self.toe_roll, pelvis_tilt=self.pelvis_tilt, numerics=self.numerics)
 
     def unload(self) -> LiftSettings:
         return LiftSettings(self.d2, self.h2, self.d3, self.h3, self.weight, self.unload_duration)
@@ -134,6 +144,9 @@ class DeliverySettings:
             raise UsageError(f"steps = {self.steps} is out of range; allowed: whole numbers 1..{MAX_STEPS}")
         self.lift().validate()
         self.carry().validate()
+        if self.toe_roll and self.join != "mid_stance":
+            raise UsageError("toe_roll in a delivery needs join = 'mid_stance' (the heel-strike transitions "
+                             "push off on the ball)")
         self.unload().validate()
         return self
 
@@ -155,6 +168,13 @@ def check_carry_height(skel: Skeleton, h2: float) -> None:
             "or scale the task with the body (--scale-task)")
 
 
+def transition_of(skel: Skeleton, settings: DeliverySettings, kind: str, coarse: bool = False) -> CompiledPhase:
+    """The compiled transition `kind` of this delivery (its walking numerics and toe roll;
+    coarse: on refine.coarse_numerics's grid, for a cold start's first solve)."""
+    num = transition_numerics(kind, settings.numerics)
+    return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, settings.toe_roll)
+
+
 @dataclass
 class DeliveryOutcome:
     motion: Motion
@@ -173,14 +193,23 @@ class DeliveryOutcome:
         return dense_sequence(self.parts, rate)
 
 
-def _solve_transition(skel, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
+def _solve_transition(skel, settings, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
     """Warm start from the stored seeds (a blend or the nearest), else from guess() (x0)."""
-    pb = transition_problem(skel, transition_numerics(kind), kind)
+    pb = transition_of(skel, settings, kind)
     r: SolveResult = solve_from_seed_or_guess(f"transition_{kind}", pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
     motion = to_walking_motion(skel, r, float(params["box_mass"]), phase)
     return PhaseOutcome(motion, r, pb.build_time, f"transition_{kind}", pb, params), r.x
+
+
+def step_problem(skel: Skeleton, settings: DeliverySettings) -> CompiledPhase:
+    """The heel-strike step a delivery solves: its carrying step, or joined at mid-stance
+    the flat step that the mid-stance step's cold guess starts from (carry_midstance)."""
+    c = settings.carry()
+    if settings.join == "mid_stance":
+        return carry_problem(skel, c.numerics)
+    return carry_problem(skel, c.numerics, c.landing == "heel", c.rocker_end, c.toe_roll, np.radians(c.pelvis_tilt))
 
 
 def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
@@ -191,9 +220,9 @@ def prepare(skel: Skeleton, settings: DeliverySettings) -> list[CompiledPhase]:
     problems = [
         lift_problem(skel, settings.lift().numerics, False, True),
         # (joined at mid-stance: the flat heel-strike step, the mid-stance step's cold guess)
-        carry_problem(skel, settings.carry().numerics, settings.landing == "heel" and not mid),
-        transition_problem(skel, transition_numerics(settings.start_kind), settings.start_kind),
-        transition_problem(skel, transition_numerics(settings.stop_kind), settings.stop_kind),
+        step_problem(skel, settings),
+        transition_of(skel, settings, settings.start_kind),
+        transition_of(skel, settings, settings.stop_kind),
         lift_problem(skel, settings.unload().numerics, True, False, mid),
     ]
     if mid:
@@ -299,13 +328,13 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
         return _start_into_mid_stance(skel, settings, lift, carry)
     L = carry.extra["step_length_m"]
     kind = settings.start_kind
-    tpb = transition_problem(skel, transition_numerics(kind), kind)
+    tpb = transition_of(skel, settings, kind)
     params = start_params(skel, settings, lift, carry)
-    guess, first_solves = _coarse_balanced(skel, kind, tpb, params, lambda p: start_guess(skel, p, params))
+    guess, first_solves = _coarse_balanced(skel, settings, kind, tpb, params, lambda p: start_guess(skel, p, params))
     if kind == "start_heel":
         guess = _flat_start_primal(skel, settings, lift, params)
-    t1, x = _solve_transition(skel, kind, params, guess, "transition_1")
-    _note_first_solves(t1, first_solves, kind)
+    t1, x = _solve_transition(skel, settings, kind, params, guess, "transition_1")
+    _note_first_solves(t1, first_solves, settings, kind)
     first = first_step(tpb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
     return t1, _carry_frame_shift(skel, carry, first)
@@ -319,17 +348,17 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     L = mid.extra["step_length_m"]
     params = deliver_mid.start_mid_params(start_params(skel, heel, lift, mid), mid,
                                           _carry_frame_shift(skel, mid, 0.0))
-    pb = transition_problem(skel, transition_numerics("start_mid"), "start_mid")
-    guess, first_solves = _coarse_balanced(skel, "start_mid", pb, params,
+    pb = transition_of(skel, settings, "start_mid")
+    guess, first_solves = _coarse_balanced(skel, settings, "start_mid", pb, params,
                                            lambda p: deliver_mid.start_mid_guess(skel, p, mid, params))
-    t1, x = _solve_transition(skel, "start_mid", params, guess, "transition_1")
-    _note_first_solves(t1, first_solves, "start_mid")
+    t1, x = _solve_transition(skel, settings, "start_mid", params, guess, "transition_1")
+    _note_first_solves(t1, first_solves, settings, "start_mid")
     first = first_step(pb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
     return t1, _carry_frame_shift(skel, mid, first)
 
 
-def _coarse_balanced(skel, kind: str, fine: CompiledPhase, params: dict, guess_on):
+def _coarse_balanced(skel, settings, kind: str, fine: CompiledPhase, params: dict, guess_on):
     """A cold guess() of transition `kind` (refine.coarse_first) and the list its first
     solves go to: guess_on(p) (x0 on problem p) solved on the coarse grid through the
     balance continuation (refine.through_balance) with the box-below-chin rows released,
@@ -342,14 +371,13 @@ def _coarse_balanced(skel, kind: str, fine: CompiledPhase, params: dict, guess_o
         first.append(h)
         return (h.x, (h.lam_x, h.lam_g)) if h.success else x_kin
 
-    coarse = coarse_numerics(transition_numerics(kind))
-    return coarse_first(fine, lambda: transition_problem(skel, coarse, kind), params, balanced, first), first
+    return coarse_first(fine, lambda: transition_of(skel, settings, kind, True), params, balanced, first), first
 
 
-def _note_first_solves(t: PhaseOutcome, first: list, kind: str) -> None:
+def _note_first_solves(t: PhaseOutcome, first: list, settings, kind: str) -> None:
     """Fold a cold start's first solves (_coarse_balanced) into t's result."""
     if first:
-        n = min(coarse_numerics(transition_numerics(kind)).n_samples, t.problem.layout.n_samples)
+        n = min(coarse_numerics(transition_numerics(kind, settings.numerics)).n_samples, t.problem.layout.n_samples)
         t.result = with_first_solve(t.result, first, f"{RELAXED}, on {n} samples")
 
 
@@ -358,7 +386,7 @@ def _flat_start_primal(skel, settings, lift: PhaseOutcome, params: dict):
     start (the same layout; from the kinematic guess it ended infeasible, from the flat
     seed's multipliers on a poor optimum: docs/findings/carrying.md), else (no seeds) of
     the flat start solved for these inputs, from the flat carrying step."""
-    flat = transition_problem(skel, transition_numerics("start"), "start")
+    flat = transition_of(skel, settings, "start")
     seed = nearest("transition_start", flat, params)
     if seed is not None:
         return lambda: seed.x.copy()
@@ -382,7 +410,7 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome, wi
     L3 = skel.lengths["foot"]
     kind = settings.stop_kind
     uc0, duc0 = _carry_state_at(carry, settings.stop_from)
-    spb = transition_problem(skel, transition_numerics(kind), kind)
+    spb = transition_of(skel, settings, kind)
     u_stand = _shifted_u(foot_space_of(skel, lift.motion.q[-1])[0], uc0[6] - L3)
     feet2 = {"r": (None, None), "l": (0.0 if kind == "stop_flat" else TOE_OFF, 1.0)}
     box_mass = settings.weight / skel.gravity
@@ -402,9 +430,9 @@ def _stop_and_unload(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome, wi
         return walking_guess(skel, p, uc0, u_stand, feet2, (0.0, 0.0), STOP_GUESS_DURATION[kind],
                              velocities=(duc0, np.zeros(14)))
 
-    guess, first = _coarse_balanced(skel, kind, spb, params, kinematic)
-    t2, _ = _solve_transition(skel, kind, params, guess, "transition_2")
-    _note_first_solves(t2, first, kind)
+    guess, first = _coarse_balanced(skel, settings, kind, spb, params, kinematic)
+    t2, _ = _solve_transition(skel, settings, kind, params, guess, "transition_2")
+    _note_first_solves(t2, first, settings, kind)
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")
     feet_y = float(uc0[6] - L3)
     if not with_unload:
@@ -423,11 +451,11 @@ def _stop_from_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome)
     the coarse grid first (_coarse_balanced)."""
     params = deliver_mid.stop_mid_params(mid, settings.weight / skel.gravity)
     u_stand = foot_space_of(skel, lift.motion.q[-1])[0]
-    pb = transition_problem(skel, transition_numerics("stop_mid"), "stop_mid")
-    guess, first = _coarse_balanced(skel, "stop_mid", pb, params,
+    pb = transition_of(skel, settings, "stop_mid")
+    guess, first = _coarse_balanced(skel, settings, "stop_mid", pb, params,
                                     lambda p: deliver_mid.stop_mid_guess(skel, p, mid, u_stand))
-    t2, _ = _solve_transition(skel, "stop_mid", params, guess, "transition_2")
-    _note_first_solves(t2, first, "stop_mid")
+    t2, _ = _solve_transition(skel, settings, "stop_mid", params, guess, "transition_2")
+    _note_first_solves(t2, first, settings, "stop_mid")
     t2.extra = {"braking_step": first_step(pb, t2.result.x)}
     t2.extra["braking_step_m"] = t2.extra["braking_step"] * params["step_length"]
     t2.motion = shift_motion(t2.motion, 0.0, settings.steps % 2 == 1, "transition_2")

@@ -30,15 +30,13 @@ from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
     START_MID_INTERVALS,
     START_MID_LEFT,
+    STEP_INTERVALS,
     STOP_MID_INTERVALS,
     STOP_MID_RIGHT,
     box_ceiling,
-    transition_numerics,
-    transition_problem,
 )
 from deliversim.tasks.walking_guess import walking_guess
 
-STEP_INTERVALS = 10  # the carrying step's knot intervals
 # 'start_mid' on the step's events: from the left's heel strike (16) its knot intervals copy
 # the step's (its second half, then the mirrored step), warped event to event.
 START_MID_HEEL = 16
@@ -179,10 +177,12 @@ def problems(skel, settings) -> list[CompiledPhase]:
     """The solvers a mid-stance delivery uses besides the lift's, the unload's and the
     heel-strike step's (tasks.deliver.prepare): the mid-stance step, both mid transitions."""
     from deliversim.tasks.carry_midstance import mid_stance_problem
+    from deliversim.tasks.deliver import transition_of
 
+    c = settings.carry()
     return [
-        mid_stance_problem(skel, settings.carry().numerics),
-        *(transition_problem(skel, transition_numerics(k), k) for k in ("start_mid", "stop_mid")),
+        mid_stance_problem(skel, c.numerics, c.rocker_end, c.toe_roll, np.radians(c.pelvis_tilt)),
+        *(transition_of(skel, settings, k) for k in ("start_mid", "stop_mid")),
     ]
 
 

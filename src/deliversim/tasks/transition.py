@@ -35,6 +35,7 @@ from deliversim.motion.motion import Motion
 from deliversim.tasks.carry import (
     BOX_BAND,
     BOX_OFFSET_BOUNDS,
+    CARRY_SAMPLES,
     TOE_OFF,
     carry_numerics,
     hold_box,
@@ -80,6 +81,7 @@ START_HEEL_ROLL = 0.1  # of the start (two knot intervals): the first step's rol
 # as long as the step's. The layouts tried: docs/findings/smooth_walking.md, "The delivery
 # joined at mid-stance".
 START_MID_INTERVALS = 30
+STEP_INTERVALS = 10  # the carrying step's knot intervals (carry_numerics: 13 control points)
 START_MID_LEFT = [(0, 6, "flat"), (6, 8, "pivot"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"),
                   (22, 27, "pivot"), (27, 30, "swing")]
 START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 30, "flat")]
@@ -97,23 +99,36 @@ KINDS = ("start", "start_heel", "start_mid", "stop", "stop_flat", "stop_mid")
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
 
 
-def transition_numerics(kind: str) -> Numerics:
-    """'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
+def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
+    """The transition's numerics from the walking phases' (`walking`, the carrying step's;
+    None: carry_numerics()): their objective terms and model options, the transition's own
+    grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
     regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
     control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
     on two the root residual between samples reached 29 % of the weight and the left hip
     126 % of its strength: docs/findings/smooth_walking.md)."""
     # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
-    num = replace(carry_numerics(), max_iter=1500, seeded_mumps_pivot_order=AMD)
+    base = carry_numerics() if walking is None else replace(walking, n_ctrl=13, n_samples=CARRY_SAMPLES)
+    num = replace(base, max_iter=1500, seeded_mumps_pivot_order=AMD)
     if kind in ("start_mid", "stop_mid"):
         n_int = START_MID_INTERVALS if kind == "start_mid" else STOP_MID_INTERVALS
         return replace(num, n_ctrl=n_int + 3, n_samples=4 * n_int + 1)
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
 
-@lru_cache(maxsize=4)
-def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> CompiledPhase:
+def transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0) -> CompiledPhase:
+    """The compiled transition (_transition_problem), built once however it is called;
+    toe_roll (fraction of a carrying step, CarrySettings.toe_roll): every push-off of the
+    mid-stance kinds ends rolling off the toes' tip for that long (0: on the ball to
+    lift-off; the other kinds have no roll)."""
+    if toe_roll and kind not in ("start_mid", "stop_mid"):
+        raise ValueError(f"a toe roll is built into the mid-stance transitions only, not {kind!r}")
+    return _transition_problem(skel, numerics, kind, float(toe_roll))
+
+
+@lru_cache(maxsize=6)
+def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0) -> CompiledPhase:
     """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0 (start state in
     foot-space coordinates and their time derivatives), and for 'start' also u1, du1 (the
     carrying step's first state, placed as if the first step had no length: the solution
@@ -170,9 +185,11 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         ahead = ca.DM.zeros(14)
         ahead[[0, 6, 10]] = 1.0
         u1p = u1p + pb.extra[3] * L * ahead
-        left_, right_ = (in_fractions(leg, START_MID_INTERVALS) for leg in (START_MID_LEFT, START_MID_RIGHT))
-        left = apply_schedule(pb, "l", left_[:2], u0p[10]) | apply_schedule(pb, "l", left_[2:], u1p[6] - L)
-        right = apply_schedule(pb, "r", right_[:2], u0p[6]) | apply_schedule(pb, "r", right_[2:], u1p[6])
+        left_, right_ = (in_fractions(rolled(leg, toe_roll), START_MID_INTERVALS)
+                         for leg in (START_MID_LEFT, START_MID_RIGHT))
+        (l_first, l_then), (r_first, r_then) = first_swing(left_), first_swing(right_)
+        left = apply_schedule(pb, "l", l_first, u0p[10]) | apply_schedule(pb, "l", l_then, u1p[6] - L)
+        right = apply_schedule(pb, "r", r_first, u0p[6]) | apply_schedule(pb, "r", r_then, u1p[6])
         # C2 into the mid-stance step: u, u', u'' (all but the pelvis's, which follow from the
         # root equations) and the forces equal to the step's at s = 0.
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
@@ -185,9 +202,11 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
         k = first_step_index(pb)  # here the braking step
         pb.lbx[k], pb.ubx[k] = BRAKING_STEP_BOUNDS
         ahead = u0p[6] + pb.extra[3] * pb.param("step_length")  # where the left lands
-        left_, right_ = (in_fractions(leg, STOP_MID_INTERVALS) for leg in (STOP_MID_LEFT, STOP_MID_RIGHT))
+        left_, right_ = (in_fractions(rolled(leg, toe_roll), STOP_MID_INTERVALS)
+                         for leg in (STOP_MID_LEFT, STOP_MID_RIGHT))
         left = apply_schedule(pb, "l", left_, ahead)
-        right = apply_schedule(pb, "r", right_[:2], u0p[6]) | apply_schedule(pb, "r", right_[2:], ahead)
+        r_first, r_then = first_swing(right_)
+        right = apply_schedule(pb, "r", r_first, u0p[6]) | apply_schedule(pb, "r", r_then, ahead)
         ddu0p = pb.param("ddu0", 14)
         body = list(range(3, 14))
         dd0, dd1 = end_second_derivatives(pb)
@@ -222,6 +241,30 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str) -> Compile
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
     pb.add_objective(C_DISCOMFORT * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
+
+
+def rolled(leg, toe_roll: float) -> list[tuple[int, int, str]]:
+    """A schedule in knot intervals (START_MID_*, STOP_MID_*) whose every push-off (a pivot
+    on the ball followed by a swing) ends with toe_roll carrying steps (STEP_INTERVALS knot
+    intervals each) on the toes' tip, as the carrying step's (CarrySettings.toe_roll); the
+    same schedule for 0."""
+    n = round(toe_roll * STEP_INTERVALS)
+    if not n:
+        return list(leg)
+    out = []
+    for k, (a, b, mode) in enumerate(leg):
+        pushes = mode == "pivot" and k + 1 < len(leg) and leg[k + 1][2] == "swing"
+        if pushes and b - n <= a:
+            raise ValueError(f"a toe roll of {n} knot intervals leaves no pivot on the ball in ({a}, {b})")
+        out += [(a, b - n, "pivot"), (b - n, b, "tip")] if pushes else [(a, b, mode)]
+    return out
+
+
+def first_swing(leg: list) -> tuple[list, list]:
+    """A schedule split where its first swing begins: the foot's first placement, then the
+    rest (the foot's next placement, anchored elsewhere)."""
+    k = next(i for i, (_, _, mode) in enumerate(leg) if mode == "swing")
+    return leg[:k], leg[k:]
 
 
 def in_fractions(leg, n_intervals: int) -> list[tuple[float, float, str]]:
