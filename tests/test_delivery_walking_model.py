@@ -52,14 +52,16 @@ def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
 
 
 def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
-    """The objective terms and model options come from the delivery's [numerics]; the grid
-    stays the transition's (the default walking numerics give the transitions of before)."""
+    """The model options and objective terms come from the delivery's [numerics]; the grid
+    and the rates stay the transition's (the default walking numerics give the transitions
+    of before)."""
     for kind in ("start_mid", "stop_mid", "start", "stop"):
         assert transition_numerics(kind, carry_numerics()) == transition_numerics(kind)
         num = transition_numerics(kind, replace(HUMAN_NUMERICS, n_ctrl=17, n_samples=61))
         base = transition_numerics(kind)
         assert (num.n_ctrl, num.n_samples) == (base.n_ctrl, base.n_samples)
-        assert num.passive_moments and num.ankle_tendon == 600.0 and num.force_rate == 1e-4
+        assert num.passive_moments and num.ankle_tendon == 600.0
+        assert (num.force_rate, num.torque_rate) == (base.force_rate, base.torque_rate)  # the transitions' own
         assert num.joint_acceleration == 0.01 and num.max_iter == base.max_iter
 
 
@@ -112,3 +114,36 @@ def test_deliver_reads_the_walking_numerics_from_its_config(tmp_path):
     assert s.numerics.n_samples == carry_numerics().n_samples  # the rest the walking defaults
     assert cfg.as_dict()["numerics"]["ankle_tendon"] == 600.0
     assert np.isclose(s.carry().pelvis_tilt, 8.0)
+
+
+def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
+    """DeliverySettings.for_model / CarrySettings.for_model, --model and the `model` key:
+    the model's fields, any field given over them, the option over the file; a bad model
+    is a one-line usage error."""
+    from deliversim.config import resolve_run_config
+    from deliversim.tasks.carry import CarrySettings
+    from deliversim.tasks.walking_model import human_numerics
+
+    h = DeliverySettings.for_model("human")
+    assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.1, 5.0)
+    assert h.numerics == human_numerics() and h.numerics.passive_moments and h.numerics.ankle_tendon == 600.0
+    assert DeliverySettings.for_model("thesis") == DeliverySettings()
+    assert CarrySettings.for_model("thesis") == CarrySettings()
+    c = CarrySettings.for_model("human", speed=1.4, pelvis_tilt=8.0)
+    assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.1, "mid_stance")
+    parser = cli.build_parser()
+    f = tmp_path / "task.toml"
+    f.write_text('[deliver]\nmodel = "human"\ntoe_roll = 0.0\n[numerics]\nankle_tendon = 400.0\n')
+    cfg = resolve_run_config(parser.parse_args(["deliver", "--config", str(f), "--pelvis-tilt", "8"]))
+    s = cfg.settings
+    assert (s.landing, s.join, s.rocker_end, s.toe_roll, s.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.0, 8.0)
+    assert s.numerics.passive_moments and s.numerics.ankle_tendon == 400.0  # over the model's numerics
+    assert cfg.as_dict()["deliver"]["model"] == "human"
+    cfg = resolve_run_config(parser.parse_args(["deliver", "--config", str(f), "--model", "thesis"]))
+    assert (cfg.settings.landing, cfg.settings.toe_roll) == ("flat", 0.0) and not cfg.settings.numerics.passive_moments
+    f.write_text('[carry]\nmodel = "person"\n')
+    with pytest.raises(UsageError, match=r"\[carry\] model = 'person' is not one of thesis, human"):
+        resolve_run_config(parser.parse_args(["carry", "--config", str(f)]))
+    f.write_text('[lift]\nmodel = "human"\n')
+    with pytest.raises(UsageError, match="unknown key 'model'"):
+        resolve_run_config(parser.parse_args(["lift", "--config", str(f)]))

@@ -166,16 +166,22 @@ def test_no_body_grid_keeps_the_thesis_body_and_its_case_ids():
     assert all("body" not in c for c in cases)  # the ids of earlier sweeps still match
 
 
-def test_a_delivery_sweep_resolves_without_a_numerics_table(tmp_path):
-    """DeliverySettings has no numerics (each phase sets its own): the spec, its cases and
-    its resolved configuration do without, and a [numerics] table is refused."""
+def test_a_delivery_sweep_takes_the_walking_numerics(tmp_path):
+    """DeliverySettings.numerics are the walking phases' (the lift and unload set their
+    own): the spec's cases carry them, and a [numerics] table sets them, ranges checked."""
     from deliversim.cli_errors import UsageError
     from deliversim.sweep.spec import resolve_sweep_spec
+    from deliversim.tasks.carry import carry_numerics
+    from deliversim.tasks.settings import Numerics
 
     spec = resolve_sweep_spec(_sweep_args(["--task", "deliver", "--speed", "1.0,1.2"]))
     assert [c["settings"]["speed"] for c in spec.cases()] == [1.0, 1.2]
-    assert all(c["numerics"] == {} for c in spec.cases()) and "numerics" not in spec.as_dict()
+    assert all(Numerics(**c["numerics"]) == carry_numerics() for c in spec.cases())
     f = tmp_path / "s.toml"
-    f.write_text('[sweep]\ntask = "deliver"\n[numerics]\nmax_iter = 10\n')
-    with pytest.raises(UsageError, match=r"unknown table \[numerics\]"):
+    f.write_text('[sweep]\ntask = "deliver"\n[numerics]\nankle_tendon = 600.0\n')
+    spec = resolve_sweep_spec(_sweep_args(["--config", str(f)]))
+    assert all(c["numerics"]["ankle_tendon"] == 600.0 for c in spec.cases())
+    assert spec.as_dict()["numerics"]["ankle_tendon"] == 600.0
+    f.write_text('[sweep]\ntask = "deliver"\n[numerics]\nankle_tendon = -1.0\n')
+    with pytest.raises(UsageError, match="ankle_tendon"):
         resolve_sweep_spec(_sweep_args(["--config", str(f)]))

@@ -89,17 +89,19 @@ def add_walk_parsers(sub, add_outputs) -> None:
     c = sub.add_parser("carry", help="predict carrying steps (one step solved, the others mirrored)")
     _walk_options(c, store)
     c.add_argument("--config", metavar="FILE.toml",
-                   help="inputs from a TOML file: [carry], [numerics], [body]; options win")
+                   help="inputs from a TOML file: [carry] (a model and the fields), [numerics], [body]; options win")
     add_body_options(c)
+    _model_option(c, store)
     c.add_argument(
         "--landing",
         choices=LANDINGS,
-        default="flat",
-        help="touch-down: flat, as in the thesis (default), or on the heel with the toes up, rolling down to flat",
+        default=None,
+        help="touch-down: flat, as in the thesis, or on the heel with the toes up, rolling down to flat "
+        "(default: the model's)",
         **store,
     )
-    c.add_argument("--join", choices=JOINS, default="heel_strike", help="where a step ends: at heel strike, as in the "
-                   "thesis (default), or at mid-stance, repeating C2 (needs --landing heel)", **store)
+    c.add_argument("--join", choices=JOINS, default=None, help="where a step ends: at heel strike, as in the "
+                   "thesis, or at mid-stance, repeating C2 (needs --landing heel; default: the model's)", **store)
     _foot_options(c, store)
     c.add_argument("--steps", type=int, default=2, help="steps written (default 2; the second is the mirror)")
     add_outputs(c, "runs/carry")
@@ -129,21 +131,21 @@ def add_walk_parsers(sub, add_outputs) -> None:
     )
     _walk_options(d, store, brisk)
     d.add_argument("--steps", type=int, default=2, help="carrying steps (default 2)", **store)
+    _model_option(d, store)
     d.add_argument(
         "--landing",
         choices=LANDINGS,
-        default="flat",
-        help="the carrying steps' touch-down: flat, as in the thesis (default), or on the heel, rolling down "
-        "to flat (the stop then starts from the flat foot; seeds for 80 N at 1.2 m/s: 20-30 s of solving near "
-        "them, minutes far from them)",
+        default=None,
+        help="the carrying steps' touch-down: flat, as in the thesis, or on the heel, rolling down to flat "
+        "(default: the model's)",
         **store,
     )
     d.add_argument(
         "--join",
         choices=JOINS,
-        default="heel_strike",
-        help="where the walking phases join: at heel strike (default) or, with --landing heel, at mid-stance, "
-        "where every join of the delivery is C2 (accelerations and contact forces continuous)",
+        default=None,
+        help="where the walking phases join: at heel strike or, with --landing heel, at mid-stance, where every "
+        "join of the delivery is C2 (accelerations and contact forces continuous; default: the model's)",
         **store,
     )
     _foot_options(d, store, " (with --join mid_stance: in the transitions' push-offs too)")
@@ -159,18 +161,27 @@ def _foot_options(p: argparse.ArgumentParser, store: dict, roll_note: str = "") 
     p.add_argument(
         "--rocker-end",
         type=float,
-        default=0.2,
+        default=None,
         metavar="S",
-        help="with --landing heel: the fraction of the step by which the foot is flat (a multiple of 0.1, "
-        "default 0.2; 0.3 with [numerics] force_rate = torque_rate = 1e-4 is the most human step found)",
+        help="with --landing heel: the fraction of the step by which the foot is flat (a multiple of 0.1; "
+        "default: the model's, 0.2 thesis, 0.3 human)",
         **store,
     )
-    p.add_argument("--toe-roll", type=float, default=0.0, metavar="S", help="the fraction of the step before toe-off "
-                   "that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; default 0: it pivots "
-                   f"on its ball until toe-off, as in the thesis){roll_note}", **store)
-    p.add_argument("--pelvis-tilt", type=float, default=30.0, metavar="DEG", help="the bound on the pelvis's pitch "
-                   "while walking (deg, 1-30; default 30, the data file's; people's stays within a few degrees)",
-                   **store)
+    p.add_argument("--toe-roll", type=float, default=None, metavar="S", help="the fraction of the step before "
+                   "toe-off that the trailing foot rolls off its toes' tip (a multiple of 0.1 below 0.2; 0: it pivots "
+                   f"on its ball until toe-off, as in the thesis; default: the model's, 0 thesis, 0.1 human)"
+                   f"{roll_note}", **store)
+    p.add_argument("--pelvis-tilt", type=float, default=None, metavar="DEG", help="the bound on the pelvis's pitch "
+                   "while walking (deg, 1-30; default: the model's, 30 thesis (the data file's), 5 human)", **store)
+
+
+def _model_option(p: argparse.ArgumentParser, store: dict) -> None:
+    """--model (tasks.walking_model): the defaults of the walking options and [numerics]."""
+    from deliversim.tasks.walking_model import MODELS
+
+    p.add_argument("--model", choices=MODELS, default=None, help="the walking model: thesis (the thesis's "
+                   "formulation, the default) or human (heel strike and toe roll, joined at mid-stance, passive "
+                   "joint moments and tendon); the options below and [numerics] override its values", **store)
 
 
 def _walk_options(p: argparse.ArgumentParser, store: dict, speed_note: str = "") -> None:

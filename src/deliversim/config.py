@@ -222,6 +222,7 @@ class RunConfig:
     source: str | None = None
     body: Any = None  # deliversim.model.body.BodySpec (None: the thesis's body)
     inputs: Any = None  # the settings as given, before the body's scale_task (None: settings)
+    model: str | None = None  # the walking model named (tasks.walking_model; None: none named)
 
     def as_dict(self) -> dict:
         """{command: task fields, 'numerics': ..., 'niosh': ..., 'body': ...}: everything needed
@@ -229,6 +230,8 @@ class RunConfig:
         places are the unscaled inputs (the body's scale_task scales them again)."""
         s = self.settings if self.inputs is None else self.inputs
         task = {f.name: getattr(s, f.name) for f in fields(s) if f.name not in NOT_IN_TABLE}
+        if self.model is not None:
+            task = {"model": self.model, **task}
         numerics = {"numerics": numerics_defaults(s.numerics)} if hasattr(s, "numerics") else {}
         body = {}
         if self.body is not None and (self.body.personal or self.body.scale_task):
@@ -273,10 +276,12 @@ def resolve_run_config(args: argparse.Namespace) -> RunConfig:
     path = getattr(args, "config", None)
     data = load_toml(path) if path else {}
     check_tables(data, cmd.tables, path)
-    defaults = cmd.settings_cls()
+    model = walking_model(args, data.get(cmd.name, {}), cmd, path)
+    defaults = cmd.settings_cls() if model is None else cmd.settings_cls.for_model(model)
     base = {f.name: getattr(defaults, f.name) for f in fields(defaults) if f.name not in NOT_IN_TABLE}
     base |= {k: getattr(args, k) for k in cmd.keys if getattr(args, k, None) is not None}
-    file_vals = read_table(data.get(cmd.name, {}), base, f"{path}: [{cmd.name}]")
+    table = {k: v for k, v in data.get(cmd.name, {}).items() if k != "model" or model is None}
+    file_vals = read_table(table, base, f"{path}: [{cmd.name}]")
     given = explicit_options(args)
     vals = dict(base)
     key_source = {}
@@ -298,7 +303,26 @@ def resolve_run_config(args: argparse.Namespace) -> RunConfig:
         settings.validate()
     except UsageError as e:
         raise _prefixed(e, key_source) from None
-    return RunConfig(cmd.name, settings, niosh, None if path is None else str(path), body, inputs)
+    return RunConfig(cmd.name, settings, niosh, None if path is None else str(path), body, inputs, model)
+
+
+def walking_model(args: argparse.Namespace, table: dict, cmd: TaskCommand, path) -> str | None:
+    """The walking model a walking command's run names (--model over its table's `model`
+    key; tasks.walking_model), None when neither does or the task has none. Its values are
+    the defaults the other keys and options then override."""
+    if not hasattr(cmd.settings_cls, "for_model"):
+        return None
+    if getattr(args, "model", None) is not None:
+        return args.model
+    if "model" not in table:
+        return None
+    from deliversim.tasks.walking_model import MODELS
+
+    where = f"{path}: [{cmd.name}] model"
+    value = coerce(table["model"], str, where)
+    if value not in MODELS:
+        raise UsageError(f"{where} = {value!r} is not one of {', '.join(MODELS)}")
+    return value
 
 
 # --- writing ---------------------------------------------------------------------------------

@@ -119,9 +119,9 @@ def _walk_kind(name: str) -> SweepTask:
 
     def solve(skel, settings):
         if name == "carry":
-            from deliversim.tasks.carry import solve_carry
+            from deliversim.tasks.carry_midstance import solve_step
 
-            outcome = solve_carry(skel, settings)
+            outcome = solve_step(skel, settings)
             return outcome.motion, {"carry": outcome.summary()}
         from deliversim.tasks.deliver import solve_delivery
 

@@ -160,6 +160,14 @@ class CarrySettings:
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
+    @classmethod
+    def for_model(cls, model: str, **given) -> CarrySettings:
+        """The step of walking model `model` ('thesis', 'human': tasks.walking_model), the
+        fields `given` over the model's."""
+        from deliversim.tasks.walking_model import model_fields
+
+        return cls(**(model_fields(model) | given))
+
     @property
     def length(self) -> float:
         return default_step_length(self.speed, self.leg_length) if self.step_length is None else self.step_length

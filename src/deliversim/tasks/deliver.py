@@ -102,6 +102,14 @@ class DeliverySettings:
     numerics: Numerics = field(default_factory=carry_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
+    @classmethod
+    def for_model(cls, model: str, **given) -> DeliverySettings:
+        """The delivery of walking model `model` ('thesis', 'human': tasks.walking_model),
+        the fields `given` over the model's."""
+        from deliversim.tasks.walking_model import model_fields
+
+        return cls(**(model_fields(model) | given))
+
     @property
     def start_kind(self) -> str:
         """The start transition: into a heel-landing step its first step lands on the heel too."""

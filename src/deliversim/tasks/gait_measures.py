@@ -88,3 +88,54 @@ def gait_table(skel, outcome) -> dict[str, float]:
         "GRF peak 2": float(stance[i2]),
         "GRF extrema": float(len(extrema(stance, 0.05))),
     }
+
+
+WALKING_PHASES = ("transition_1", "carry", "transition_2")
+LOADED_BW = 0.02  # body-plus-box weights: a foot carrying more is on the floor
+
+
+def stances(motion, side: str) -> list[tuple[int, int]]:
+    """(first, last + 1) rows of each stretch of motion (a dense Motion) where foot `side`
+    ('r', 'l') carries more than LOADED_BW of the body-plus-box weight."""
+    fz = feet_loads_bw(motion)[:, "rl".index(side)]
+    edges = np.flatnonzero(np.diff(np.r_[0, (fz > LOADED_BW).astype(int), 0]))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+
+
+def feet_loads_bw(motion) -> np.ndarray:
+    """(N, 2) vertical loads of the right and left foot in body-plus-box weights."""
+    skel = motion.skeleton
+    weight = (skel.total_mass + motion.box_mass) * skel.gravity
+    f = motion.f_contact
+    return np.column_stack([f[:, 1] + f[:, 3] + f[:, 5], f[:, 7] + f[:, 9] + f[:, 11]]) / weight[:, None]
+
+
+def walking_table(motion) -> dict[str, dict[str, float]]:
+    """Item 4's figures in each walking phase of a delivery's dense output (Motion, rows
+    labelled by phase): the joint speed peaks (rad/s), the knees' peak flexion (deg), and
+    over the stances that touch the phase the vertical GRF's peak (body-plus-box weights)
+    and the most extrema (gait_table's count, 0.05 weights) of a stance that lands and lifts
+    off inside the delivery (not the standing ones at its ends, which only shift weight)."""
+    fz = feet_loads_bw(motion)
+    n = len(motion.time)
+    out = {}
+    for phase in WALKING_PHASES:
+        rows = np.flatnonzero(np.asarray(motion.phase) == phase)
+        peak, most = 0.0, 0
+        for j, side in enumerate("rl"):
+            for a, b in stances(motion, side):
+                if b <= rows[0] or a > rows[-1]:
+                    continue
+                peak = max(peak, float(fz[a:b, j].max()))
+                if a > 0 and b < n:
+                    most = max(most, len(extrema(fz[a:b, j], 0.05)))
+        qd, deg = np.abs(motion.qd[rows]), np.degrees(motion.q[rows])
+        out[phase] = {
+            "knee rad/s": float(qd[:, [7, 11]].max()),
+            "hip rad/s": float(qd[:, [6, 10]].max()),
+            "ankle rad/s": float(qd[:, [8, 12]].max()),
+            "knee max deg": float(deg[:, [7, 11]].max()),
+            "GRF peak": peak,
+            "GRF extrema": float(most),
+        }
+    return out

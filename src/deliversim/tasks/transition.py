@@ -35,7 +35,6 @@ from deliversim.motion.motion import Motion
 from deliversim.tasks.carry import (
     BOX_BAND,
     BOX_OFFSET_BOUNDS,
-    CARRY_SAMPLES,
     TOE_OFF,
     carry_numerics,
     hold_box,
@@ -101,15 +100,21 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 
 def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
     """The transition's numerics from the walking phases' (`walking`, the carrying step's;
-    None: carry_numerics()): their objective terms and model options, the transition's own
-    grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
+    None: carry_numerics()): their model options and objective terms but the force and
+    torque rates, which stay carry_numerics()'s (FORCE_RATE, TORQUE_RATE: with the human
+    step's 1e-4 the start's vertical force peaked at 1.77 weights and a hip reached its
+    strength; docs/findings/carrying.md, "The human model in the delivery"), on the
+    transition's own grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
     regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
     control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
     on two the root residual between samples reached 29 % of the weight and the left hip
     126 % of its strength: docs/findings/smooth_walking.md)."""
     # Starts from the seeds with MUMPS's AMD ordering: the start between seeds in 21
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
-    base = carry_numerics() if walking is None else replace(walking, n_ctrl=13, n_samples=CARRY_SAMPLES)
+    base = carry_numerics()
+    if walking is not None:
+        base = replace(walking, n_ctrl=base.n_ctrl, n_samples=base.n_samples, force_rate=base.force_rate,
+                       torque_rate=base.torque_rate)
     num = replace(base, max_iter=1500, seeded_mumps_pivot_order=AMD)
     if kind in ("start_mid", "stop_mid"):
         n_int = START_MID_INTERVALS if kind == "start_mid" else STOP_MID_INTERVALS
