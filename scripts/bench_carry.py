@@ -40,11 +40,11 @@ def main() -> None:
     args = ap.parse_args()
     skel = load_skeleton()
     t = time.perf_counter()
-    carry_problem(skel, CarrySettings().numerics)
+    carry_problem(skel, CarrySettings.for_model("thesis").numerics)
     print(f"build: {time.perf_counter() - t:.2f} s; load average {os.getloadavg()[0]:.2f}")
     print(f"{'case':<14}{'how':<11}{'iter':>6}{'solve s':>9}{'x step':>8}  start")
     for weight, speed in CASES:
-        s = CarrySettings(speed=speed, weight=weight)
+        s = CarrySettings.for_model("thesis", speed=speed, weight=weight)
         own = f"carry__{weight:g}N_{speed:.1f}"
         rows = [("neighbour", (own,)), ("own seed", ())]
         if (weight, speed) == (80.0, 1.2):

@@ -1,13 +1,15 @@
 """Whole-delivery solve time, all phases, against the motion's duration (build apart).
 
-    .venv/bin/python scripts/bench_delivery.py [--cold] [--join mid_stance]
+    .venv/bin/python scripts/bench_delivery.py [--cold] [--model human|thesis] [--join mid_stance]
 
-Cases: the thesis defaults (80 N, 1.2 m/s, 2 steps), whose phases start from their own
+Cases: the thesis's inputs (80 N, 1.2 m/s, 2 steps) on the walking model (default human;
+tasks.walking_model), whose phases start from their own
 stored seeds (deliversim.tasks.seeds), and OFF_GRID, inputs between the seeds of the grid
 (80-160 N by 20 N, 1.0-1.4 m/s by 0.1 m/s: scripts/make_seeds.py), solved from blends of
 the seeds around them. --cold adds the defaults with the seeds off (every phase from its
-automatic guess). --join mid_stance: the same cases for the delivery joined at
-mid-stance (heel landings, every join C2; seeds: scripts/make_seeds.py --mid).
+automatic guess). --model thesis --join mid_stance: the same cases for the thesis's delivery
+joined at mid-stance (heel landings, every join C2; seeds: scripts/make_seeds.py --mid); the
+human model's seeds: scripts/make_seeds.py --human.
 Target (issue 4): solve time below the duration of the motion. The solve
 time is the wall clock of solve_delivery with its phases built, independent phases
 solving two at a time (deliversim.tasks.threads; DELIVERSIM_THREADS=1 for one at a time).
@@ -24,6 +26,7 @@ from deliversim import load_skeleton
 from deliversim.tasks import seeds
 from deliversim.tasks.deliver import DeliverySettings, prepare, solve_delivery
 from deliversim.tasks.threads import n_threads
+from deliversim.tasks.walking_model import DEFAULT_MODEL, MODELS
 
 # (weight N, speed m/s) between the grid's seeds on both axes, and one on a grid line
 OFF_GRID = [(90.0, 1.15), (130.0, 1.05), (150.0, 1.25), (110.0, 1.2), (120.0, 1.35)]
@@ -59,12 +62,14 @@ def run(skel, label: str, settings: DeliverySettings) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cold", action="store_true", help="also solve the defaults with the seeds off")
-    ap.add_argument("--join", choices=("heel_strike", "mid_stance"), default="heel_strike",
-                    help="mid_stance: the delivery joined at mid-stance (with heel landings)")
+    ap.add_argument("--model", choices=MODELS, default=DEFAULT_MODEL, help="the walking model (default human)")
+    ap.add_argument("--join", choices=("heel_strike", "mid_stance"), default=None,
+                    help="with --model thesis, mid_stance: its delivery joined at mid-stance (with heel landings)")
     args = ap.parse_args()
     skel = load_skeleton()
-    base = DeliverySettings(landing="heel", join="mid_stance") if args.join == "mid_stance" else DeliverySettings()
-    print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs; join {args.join}")
+    mid = {"landing": "heel", "join": "mid_stance"} if args.join == "mid_stance" else {}
+    base = DeliverySettings.for_model(args.model, **mid)
+    print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs; model {args.model}, join {base.join}")
     run(skel, "defaults (80 N, 1.2 m/s, 2 steps), seeded", base)
     ratios = [
         run(skel, f"{w:g} N, {v:g} m/s, 2 steps, between the seeds", replace(base, weight=w, speed=v))

@@ -96,7 +96,7 @@ def main() -> None:
     ap.add_argument("--no-detour", action="store_true", help="only the start from the seed")
     args = ap.parse_args()
     base = load_skeleton()
-    settings = carry.CarrySettings(speed=args.speed, weight=args.weight)
+    settings = carry.CarrySettings.for_model("thesis", speed=args.speed, weight=args.weight)
     seed = carry.solve_carry(base, settings)
     keys = ("stance knee", "swing knee", "hip range", "ankle range", "knee rad/s", "hip rad/s", "ankle rad/s",
             "GRF peak 1", "GRF trough", "GRF peak 2")

@@ -18,7 +18,8 @@ KIND, after a change of a phase's number of samples only: each stored seed of KI
 transition_start) resampled to the current grid (the same splines, the forces
 interpolated), solved there and stored. --heel only solves the heel-landing deliveries
 (HEEL_DELIVERIES) and stores their transitions; --mid only the deliveries joined at
-mid-stance (MID_DELIVERIES: the grid again) and stores their transitions, steps and unloads.
+mid-stance (MID_DELIVERIES: the grid again) and stores their transitions, steps and unloads;
+--human the same for the human model's deliveries (HUMAN_DELIVERIES, tasks.walking_model).
 """
 
 from __future__ import annotations
@@ -55,16 +56,22 @@ CARRY_CASES = [
 GRID_WEIGHTS = (80.0, 100.0, 120.0, 140.0, 160.0)  # N
 GRID_SPEEDS = (1.2, 1.1, 1.0, 1.3, 1.4)  # m/s (1.2 first: the thesis default)
 BRISK_WEIGHTS = (80.0, 100.0, 120.0)  # N, at 1.4 m/s
-DELIVERIES = [(f"{w:g}N_{v:.1f}", DeliverySettings(weight=w, speed=v)) for v in GRID_SPEEDS[:4] for w in GRID_WEIGHTS]
-DELIVERIES += [("80N_1.35", DeliverySettings(speed=1.35))]
-DELIVERIES += [(f"{w:g}N_1.4", DeliverySettings(weight=w, speed=1.4)) for w in BRISK_WEIGHTS]
+THESIS = DeliverySettings.for_model("thesis")  # the grid's deliveries: the thesis model's (tasks.walking_model)
+DELIVERIES = [(f"{w:g}N_{v:.1f}", replace(THESIS, weight=w, speed=v)) for v in GRID_SPEEDS[:4] for w in GRID_WEIGHTS]
+DELIVERIES += [("80N_1.35", replace(THESIS, speed=1.35))]
+DELIVERIES += [(f"{w:g}N_1.4", replace(THESIS, weight=w, speed=1.4)) for w in BRISK_WEIGHTS]
 # Deliveries on heel landings (`deliver --landing heel`): only their transitions are stored
 # (the heel-landing start and the stop from the flat foot; the step and the unload solve from
 # the flat ones' seeds in seconds).
-HEEL_DELIVERIES = [("80N_1.2", DeliverySettings(landing="heel"))]
+HEEL_DELIVERIES = [("80N_1.2", replace(THESIS, landing="heel"))]
 # The deliveries joined at mid-stance (`deliver --landing heel --join mid_stance`), the same
 # grid: their transitions, mid-stance step and unload (which starts on the stop's forces).
 MID_DELIVERIES = [(case, replace(st, landing="heel", join="mid_stance")) for case, st in DELIVERIES]
+# The human model's deliveries (`deliver --model human`, tasks.walking_model), the same grid:
+# their mid-stance step and transitions (kinds *_human) and their unloads (lift_from_still,
+# cases human_*).
+HUMAN_DELIVERIES = [(case, DeliverySettings.for_model("human", weight=st.weight, speed=st.speed))
+                    for case, st in DELIVERIES]
 
 
 POLISH_ITERATIONS = 5  # a stored seed re-solves in at most this many iterations (tests/test_seeds.py: 10)
@@ -211,6 +218,7 @@ def main() -> None:
                          "stored seeds and store their phases (after --resample: the chain made consistent)")
     ap.add_argument("--heel", action="store_true", help="only the heel-landing deliveries (HEEL_DELIVERIES)")
     ap.add_argument("--mid", action="store_true", help="only the deliveries joined at mid-stance (MID_DELIVERIES)")
+    ap.add_argument("--human", action="store_true", help="only the human model's deliveries (HUMAN_DELIVERIES)")
     ap.add_argument("--part", default="1/1", metavar="I/N",
                     help="with --resample: only every N-th seed from the I-th (to share the work among N processes)")
     args = ap.parse_args()
@@ -229,6 +237,9 @@ def main() -> None:
         return
     if args.mid:
         solve_deliveries(skel, MID_DELIVERIES)
+        return
+    if args.human:
+        solve_deliveries(skel, HUMAN_DELIVERIES)
         return
     if args.deliveries:
         wanted = args.deliveries.split(",")
@@ -249,10 +260,11 @@ def main() -> None:
     # iterations through the homotopy, cold 28 (docs/findings/seeds.md).
     store(solve_lift(skel, LiftSettings(**UNLOAD_DEFAULTS), phase="unload"), "unload")
     for case, weight, speed in CARRY_CASES:
-        store(solve_carry(skel, CarrySettings(speed=speed, weight=weight)), case)
+        store(solve_carry(skel, CarrySettings.for_model("thesis", speed=speed, weight=weight)), case)
     solve_deliveries(skel, DELIVERIES)
     solve_deliveries(skel, HEEL_DELIVERIES, ("transition_1", "transition_2"))
     solve_deliveries(skel, MID_DELIVERIES)
+    solve_deliveries(skel, HUMAN_DELIVERIES)
     print(f"done in {time.perf_counter() - t0:.0f} s")
 
 
@@ -265,9 +277,11 @@ def solve_deliveries(skel, deliveries, phases=("transition_1", "carry", "transit
         except SolveFailedError as e:  # reported, not stored; the grid has a hole there
             print(f"  delivery {case}: {e}")
             continue
+        human = settings == DeliverySettings.for_model("human", weight=settings.weight, speed=settings.speed)
         for name in phases:
             if out.phases[name].seed_kind != "carry" or case not in carried:  # those are CARRY_CASES's
-                store(out.phases[name], case)
+                # the human unloads beside the mid-stance ones (one kind: lift_from_still)
+                store(out.phases[name], f"human_{case}" if human and name == "unload" else case)
         if settings.speed == GRID_SPEEDS[0] and "carry" in phases and settings.join == "heel_strike":
             store(out.phases["lift"], f"{settings.weight:g}N")  # the lift does not depend on the speed
 

@@ -144,9 +144,10 @@ def test_a_missing_measure_is_the_sexs_median():
 
 def test_a_taller_body_takes_a_longer_default_step():
     short, tall = skeleton_for(WOMAN_P5), skeleton_for(MAN_P95)
-    steps = [CarrySettings(leg_length=s.standing_height).length for s in (short, load_skeleton(), tall)]
+    steps = [CarrySettings.for_model("thesis", leg_length=s.standing_height).length
+             for s in (short, load_skeleton(), tall)]
     assert steps[0] < steps[1] < steps[2]
-    assert steps[1] == CarrySettings().length  # the thesis's legs: the default as before
+    assert steps[1] == CarrySettings.for_model("thesis").length  # the thesis's legs: the default as before
 
 
 def test_seeds_are_made_geometrically_similar_for_another_body():

@@ -25,7 +25,7 @@ pytestmark = pytest.mark.slow
                                   BodySpec(**anthropometry.population("male", 95))], ids=str)
 def test_every_phase_converges_and_the_lift_validates(body):
     skel = skeleton_for(body)
-    settings = replace(scale_task(DeliverySettings(), body), leg_length=skel.standing_height)
+    settings = replace(scale_task(DeliverySettings.for_model("thesis"), body), leg_length=skel.standing_height)
     out = solve_delivery(skel, settings)
     assert set(out.phases) == set(PHASES)
     for name, o in out.phases.items():

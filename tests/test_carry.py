@@ -24,12 +24,12 @@ from deliversim.tasks.coordinates import derivative_map
 @pytest.fixture(scope="module")
 def baseline(skeleton):
     """Solved from a neighbouring seed, not its own (tests/test_seeds.py: same optimum as cold)."""
-    return solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
+    return solve_carry(skeleton, CarrySettings.for_model("thesis"), exclude_seeds=("carry__80N_1.2",))
 
 
 def _dense(skel, outcome, n=401):
     """q, qd, qdd on a dense grid from the solved splines (between the samples too)."""
-    pb = carry_problem(skel, CarrySettings().numerics)
+    pb = carry_problem(skel, CarrySettings.for_model("thesis").numerics)
     C = pb.layout.unpack(outcome.result.x)["C"]
     T = outcome.result.duration
     t = np.linspace(0.0, T, n)
@@ -149,7 +149,7 @@ def test_default_step_is_dynamically_similar_for_the_model_legs(skeleton):
     v_model = 1.2 * np.sqrt(THESIS_LEG_LENGTH / 0.92)
     assert default_step_length(v_model) / THESIS_LEG_LENGTH == pytest.approx(default_step_length(1.2, 0.92) / 0.92)
     for speed in (0.31, 0.7, 1.0, 1.4, 2.0):
-        CarrySettings(speed=speed).validate()
+        CarrySettings.for_model("thesis", speed=speed).validate()
 
 
 def test_pelvis_and_trunk_sway_as_little_as_in_normal_walking(baseline, skeleton):
@@ -199,9 +199,9 @@ def test_mirrored_steps_are_continuous(baseline):
 def trend_cases(skeleton, baseline):
     """The thesis cases, each solved from a neighbouring seed (its own is excluded)."""
     out = {("80", 1.2): baseline}
-    out[("160", 1.2)] = solve_carry(skeleton, CarrySettings(weight=160.0), exclude_seeds=("carry__160N_1.2",))
-    out[("80", 1.0)] = solve_carry(skeleton, CarrySettings(speed=1.0), exclude_seeds=("carry__80N_1.0",))
-    out[("80", 1.4)] = solve_carry(skeleton, CarrySettings(speed=1.4), exclude_seeds=("carry__80N_1.4",))
+    for case, weight, speed in (("160", 160.0, 1.2), ("80", 80.0, 1.0), ("80", 80.0, 1.4)):
+        settings = CarrySettings.for_model("thesis", weight=weight, speed=speed)
+        out[(case, speed)] = solve_carry(skeleton, settings, exclude_seeds=(f"carry__{case}N_{speed}",))
     return out
 
 
@@ -277,7 +277,7 @@ def test_bad_carry_settings_refused(kw, msg):
     from deliversim.cli_errors import UsageError
 
     with pytest.raises(UsageError, match=msg):
-        CarrySettings(**kw).validate()
+        CarrySettings.for_model("thesis", **kw).validate()
 
 
 def test_contact_keys_order_matches_mirror():
@@ -288,7 +288,7 @@ def test_contact_keys_order_matches_mirror():
 def test_the_step_is_built_once_however_its_landing_is_passed(skeleton, baseline):
     """A delivery's prepare() builds carry_problem(skel, n); solve_carry asks for
     carry_problem(skel, n, False): the same object, not a second 10 s build."""
-    n = CarrySettings().numerics
+    n = CarrySettings.for_model("thesis").numerics
     misses = carry_problem.cache_info().misses
     assert carry_problem(skeleton, n) is carry_problem(skeleton, n, False) is carry_problem(skeleton, n, 0)
     assert carry_problem.cache_info().misses == misses

@@ -13,13 +13,13 @@ from deliversim.tasks.carry import CarrySettings, solve_carry
 from deliversim.tasks.carry_midstance import HALF, STANCE_LIFT_OFF, solve_step
 from deliversim.tasks.dense import evaluate_phase
 
-SETTINGS = CarrySettings(landing="heel", join="mid_stance")
+SETTINGS = CarrySettings.for_model("thesis", landing="heel", join="mid_stance")
 
 
 @pytest.fixture(scope="module")
 def step(skeleton):
     """From the heel-strike step's solution (its own test module solves it from the seeds)."""
-    heel = solve_carry(skeleton, CarrySettings(landing="heel"))
+    heel = solve_carry(skeleton, CarrySettings.for_model("thesis", landing="heel"))
     return solve_step(skeleton, SETTINGS, x0=heel.extra["x"])
 
 
@@ -90,16 +90,16 @@ def test_mid_stance_needs_the_heel_landing(skeleton):
     with pytest.raises(UsageError, match="carry_midstance.solve_step"):
         solve_carry(skeleton, SETTINGS)
     with pytest.raises(UsageError, match="needs landing = 'heel'"):
-        CarrySettings(join="mid_stance").validate()
+        CarrySettings.for_model("thesis", join="mid_stance").validate()
     with pytest.raises(UsageError, match="join = 'sideways'"):
-        CarrySettings(join="sideways").validate()
+        CarrySettings.for_model("thesis", join="sideways").validate()
 
 
 def test_a_roll_down_without_seeds_starts_from_the_flat_heel_strike_step(skeleton):
     """A mid-stance step whose structure has no stored seeds (the heel rolling down over 0.3
     of the step) starts from the flat-landing heel-strike step of the same inputs shifted
     half a step, and converges C2 at its join as the seeded one does."""
-    o = solve_step(skeleton, CarrySettings(landing="heel", join="mid_stance", rocker_end=0.3))
+    o = solve_step(skeleton, CarrySettings.for_model("thesis", landing="heel", join="mid_stance", rocker_end=0.3))
     assert o.result.success and o.result.max_violation <= 1e-6
     assert o.result.start.startswith("guess")
     m = evaluate_phase(o, np.array([0.0, o.result.duration]))

@@ -30,7 +30,7 @@ EXE = str(Path(sys.executable).with_name("deliversim"))
         (["carry", "--landing", "toe"], "invalid choice"),
         (["carry", "--landing", "heel", "--rocker-end", "0.25"], "rocker_end"),  # not on a knot
         (["carry", "--landing", "heel", "--rocker-end", "0.7"], "rocker_end"),  # at heel-off
-        (["carry", "--rocker-end", "0.3"], "needs landing"),
+        (["carry", "--model", "thesis", "--rocker-end", "0.3"], "needs landing"),
         (["deliver", "--landing", "toe"], "invalid choice"),
     ],
 )

@@ -17,7 +17,7 @@ from deliversim.tasks.transition import FIRST_STEP_BOUNDS, START_LEFT, START_RIG
 
 @pytest.fixture(scope="module")
 def delivery(skeleton):
-    return solve_delivery(skeleton, DeliverySettings())
+    return solve_delivery(skeleton, DeliverySettings.for_model("thesis"))
 
 
 def test_every_phase_converges(delivery):
@@ -111,7 +111,7 @@ def test_the_box_rides_below_the_chin_and_clear_of_the_thighs(delivery):
 
 def test_run_folder_has_phase_column_and_draws_each_figure_once(delivery, skeleton, tmp_path, capsys):
     m = delivery.motion
-    info = summary(skeleton, "deliver", DeliverySettings().as_dict(), m, delivery.summary())
+    info = summary(skeleton, "deliver", DeliverySettings.for_model("thesis").as_dict(), m, delivery.summary())
     out = write_run(tmp_path / "run", m, info)
     with open(out / "trajectory.csv") as fh:
         phases = [r["phase"] for r in csv.DictReader(fh)]
@@ -143,7 +143,7 @@ def test_delivery_between_the_seeds_converges_from_them(skeleton):
     """90 N at 1.1 m/s is no stored case (the grid of scripts/make_seeds.py has 80 and
     100 N): every phase is a real solve, warm-started from a blend of the seeds around it or
     from the nearest one."""
-    out = solve_delivery(skeleton, DeliverySettings(weight=90.0, speed=1.1, steps=3))
+    out = solve_delivery(skeleton, DeliverySettings.for_model("thesis", weight=90.0, speed=1.1, steps=3))
     _check_delivery(out)
     assert all(o.result.start.startswith(("seed", "blend of seeds")) for o in out.phases.values())
     assert all(o.result.iterations > 0 for o in out.phases.values())
@@ -159,7 +159,7 @@ def test_brisk_delivery_starts_with_a_longer_first_step(skeleton, delivery):
     from 1.375 m/s on), and to reach the faster gait its first step is longer than at 1.2 m/s
     (0.78 against 0.75 step lengths; 0.75 against 0.60 before the contact forces were made
     continuous at the foot events: docs/findings/smooth_walking.md)."""
-    brisk = solve_delivery(skeleton, DeliverySettings(speed=1.4))
+    brisk = solve_delivery(skeleton, DeliverySettings.for_model("thesis", speed=1.4))
     _check_delivery(brisk)
     first_brisk = brisk.phases["transition_1"].extra["first_step"]
     first_default = delivery.phases["transition_1"].extra["first_step"]
@@ -172,7 +172,8 @@ def test_phases_solved_in_parallel_give_the_sequential_answer(skeleton, monkeypa
     solves them one after the other, from the same starts, to the same motion."""
     from deliversim.tasks import threads, workers
 
-    settings = DeliverySettings(weight=100.0, speed=1.1)  # a stored chain: the test is the workers, not the solves
+    # a stored chain: the test is the workers, not the solves
+    settings = DeliverySettings.for_model("thesis", weight=100.0, speed=1.1)
     monkeypatch.setenv(threads.ENV, "2")
     assert workers.can_fork(2)  # processes, not the threads' fallback
     parallel = solve_delivery(skeleton, settings)
@@ -192,7 +193,7 @@ def test_a_bad_thread_count_is_refused(skeleton, monkeypatch, value):
 
     monkeypatch.setenv(threads.ENV, value)
     with pytest.raises(UsageError, match="DELIVERSIM_THREADS must be a positive integer"):
-        solve_delivery(skeleton, DeliverySettings())
+        solve_delivery(skeleton, DeliverySettings.for_model("thesis"))
 
 
 def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, delivery, monkeypatch):
@@ -206,7 +207,7 @@ def test_heavy_thesis_case_delivers_with_a_larger_elbow_torque(skeleton, deliver
 
     shipped = seeds.library
     monkeypatch.setattr(seeds, "library", lambda phase: [s for s in shipped(phase) if "160N" not in s.name])
-    heavy = solve_delivery(skeleton, DeliverySettings(weight=160.0))
+    heavy = solve_delivery(skeleton, DeliverySettings.for_model("thesis", weight=160.0))
     _check_delivery(heavy)
     for name in ("transition_1", "carry", "transition_2", "unload"):
         start = heavy.phases[name].result.start
@@ -225,7 +226,7 @@ def test_delivery_without_seeds_converges(skeleton, monkeypatch):
     from deliversim.tasks import seeds
 
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
-    out = solve_delivery(skeleton, DeliverySettings())
+    out = solve_delivery(skeleton, DeliverySettings.for_model("thesis"))
     _check_delivery(out)
     assert all(o.result.start.startswith("guess") for o in out.phases.values())
     for name in ("transition_1", "transition_2"):  # first balanced by continuation (tasks.refine)
@@ -248,4 +249,4 @@ def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monke
 
     monkeypatch.setattr(deliver, "transition_numerics", starved)
     with pytest.raises(SolveFailedError, match="transition_2"):
-        solve_delivery(skeleton, DeliverySettings(weight=90.0, speed=1.1))
+        solve_delivery(skeleton, DeliverySettings.for_model("thesis", weight=90.0, speed=1.1))

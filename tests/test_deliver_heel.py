@@ -13,7 +13,7 @@ from deliversim.tasks.dense import part_duration
 
 @pytest.fixture(scope="module")
 def heel_delivery(skeleton):
-    return solve_delivery(skeleton, DeliverySettings(landing="heel"))
+    return solve_delivery(skeleton, DeliverySettings.for_model("thesis", landing="heel"))
 
 
 def test_every_phase_converges_and_the_stop_is_the_flat_foot_one(heel_delivery):

@@ -1,4 +1,4 @@
-"""The delivery joined at mid-stance (DeliverySettings(landing='heel', join='mid_stance')):
+"""The delivery joined at mid-stance (DeliverySettings.for_model("thesis", landing='heel', join='mid_stance')):
 every join C2 (issue 15, item 3); its dense output, torque shares and spine headline
 (item 6) are checked with the default delivery's in tests/test_dense.py."""
 
@@ -20,7 +20,7 @@ from deliversim.tasks.transition import (
     STOP_MID_RIGHT,
 )
 
-SETTINGS = DeliverySettings(landing="heel", join="mid_stance")
+SETTINGS = DeliverySettings.for_model("thesis", landing="heel", join="mid_stance")
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_a_mid_stance_join_without_heel_landings_is_refused(tmp_path, capsys):
     """The flat landing inside a step is not built: a clear one-line error, exit 2, nothing
     written; the TOML key is checked the same way."""
     out = tmp_path / "run"
-    assert cli.main(["deliver", "--join", "mid_stance", "--out", str(out)]) == 2
+    assert cli.main(["deliver", "--model", "thesis", "--join", "mid_stance", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "join = 'mid_stance' needs landing = 'heel'" in err[0]
     assert not out.exists()
@@ -115,7 +115,8 @@ def test_a_mid_stance_join_without_heel_landings_is_refused(tmp_path, capsys):
 def test_the_heavy_case_joins_c2_from_its_seeds_too(skeleton):
     """160 N at 1.2 m/s (a seed of the grid, scripts/make_seeds.py --mid): every join C2,
     no joint at its limit, each phase from its own seed."""
-    out = solve_delivery(skeleton, DeliverySettings(weight=160.0, landing="heel", join="mid_stance"))
+    settings = DeliverySettings.for_model("thesis", weight=160.0, landing="heel", join="mid_stance")
+    out = solve_delivery(skeleton, settings)
     for x in out.boundaries:
         assert x["qdd"] <= 1e-6 and x["force_bw"] <= 1e-6, x
     assert all(o.result.start.startswith(("seed ", "blend")) for o in out.phases.values())

@@ -82,19 +82,18 @@ def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):
         transition_problem(skeleton, transition_numerics("stop"), "stop", 0.1)
 
 
-def test_a_toe_roll_needs_the_mid_stance_join(tmp_path, capsys):
-    """The heel-strike transitions push off on the ball: a clear one-line error, exit 2,
-    nothing written, from the option and from the TOML key."""
-    with pytest.raises(UsageError, match="toe_roll in a delivery needs join = 'mid_stance'"):
-        DeliverySettings(landing="heel", toe_roll=0.1).validate()
+def test_a_heel_strike_delivery_rolls_off_the_toes_in_its_steps_only(skeleton, tmp_path, capsys):
+    """The heel-strike transitions push off on the ball (their schedules have no roll); the
+    steps keep theirs. A roll off a knot is a clear one-line error, exit 2, nothing written."""
+    s = DeliverySettings(join="heel_strike").validate(skeleton)
+    assert s.carry().toe_roll == 0.1 and s.start_kind == "start_heel" and s.stop_kind == "stop_flat"
+    assert not any(g.startswith("tip_") for g in transition_of(skeleton, s, "stop_flat").g_names)
     out = tmp_path / "run"
-    assert cli.main(["deliver", "--landing", "heel", "--toe-roll", "0.1", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "needs join = 'mid_stance'" in err[0]
     f = tmp_path / "task.toml"
-    f.write_text('[deliver]\nlanding = "heel"\njoin = "mid_stance"\ntoe_roll = 0.15\n')
+    f.write_text('[deliver]\ntoe_roll = 0.15\n')
     assert cli.main(["deliver", "--config", str(f), "--out", str(out)]) == 2
-    assert "toe_roll = 0.15 must be a multiple of 1/10" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "toe_roll = 0.15 must be a multiple of 1/10" in err[0]
     assert not out.exists()
 
 
@@ -127,8 +126,13 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     h = DeliverySettings.for_model("human")
     assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.1, 5.0)
     assert h.numerics == human_numerics() and h.numerics.passive_moments and h.numerics.ankle_tendon == 600.0
-    assert DeliverySettings.for_model("thesis") == DeliverySettings()
-    assert CarrySettings.for_model("thesis") == CarrySettings()
+    assert DeliverySettings.for_model("human") == DeliverySettings()  # the default model
+    assert CarrySettings.for_model("human") == CarrySettings()
+    t = DeliverySettings.for_model("thesis")
+    assert (t.landing, t.join, t.rocker_end, t.toe_roll, t.pelvis_tilt) == ("flat", "heel_strike", 0.2, 0.0, 30.0)
+    assert t.numerics == carry_numerics()
+    flat = DeliverySettings.for_model("human", landing="flat")  # a flat landing takes the thesis's join
+    assert (flat.join, flat.rocker_end, flat.toe_roll, flat.pelvis_tilt) == ("heel_strike", 0.2, 0.1, 5.0)
     c = CarrySettings.for_model("human", speed=1.4, pelvis_tilt=8.0)
     assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.1, "mid_stance")
     parser = cli.build_parser()
@@ -142,8 +146,86 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     cfg = resolve_run_config(parser.parse_args(["deliver", "--config", str(f), "--model", "thesis"]))
     assert (cfg.settings.landing, cfg.settings.toe_roll) == ("flat", 0.0) and not cfg.settings.numerics.passive_moments
     f.write_text('[carry]\nmodel = "person"\n')
-    with pytest.raises(UsageError, match=r"\[carry\] model = 'person' is not one of thesis, human"):
+    with pytest.raises(UsageError, match=r"\[carry\] model = 'person' is not one of human, thesis"):
         resolve_run_config(parser.parse_args(["carry", "--config", str(f)]))
     f.write_text('[lift]\nmodel = "human"\n')
     with pytest.raises(UsageError, match="unknown key 'model'"):
         resolve_run_config(parser.parse_args(["lift", "--config", str(f)]))
+
+
+@pytest.fixture(scope="module")
+def human_delivery(skeleton):
+    from deliversim.tasks.deliver import solve_delivery
+
+    return solve_delivery(skeleton, DeliverySettings.for_model("human"))
+
+
+def test_the_human_delivery_converges_from_its_own_seeds_and_joins_c2(human_delivery):
+    """Every phase converged from the stored seeds of its own kind (the *_human ones,
+    scripts/make_seeds.py --human), every join C2 (item 3: qdd within 1e-6, forces within
+    1e-6 weights), no joint at its strength in walking (item 6)."""
+    from deliversim.ergonomics.summary import ergonomic_summary
+
+    kinds = [human_delivery.phases[p].seed_kind for p in ("lift", "transition_1", "carry", "transition_2", "unload")]
+    assert kinds == ["lift_still", "transition_start_mid_human", "carry_mid_human", "transition_stop_mid_human",
+                     "lift_from_still"]
+    for name, o in human_delivery.phases.items():
+        assert o.result.success and o.result.max_violation <= 1e-6, (name, o.result.status)
+        assert o.result.start.startswith(("seed ", "blend")), (name, o.result.start)
+    for x in human_delivery.boundaries:
+        assert x["q"] <= 1e-6 and x["qd"] <= 1e-6 and x["qdd"] <= 1e-6 and x["force_bw"] <= 1e-6, x
+    head = ergonomic_summary(human_delivery.dense_motion())["headline"]
+    assert not any(p.startswith(("transition", "carry")) for p in head["at_limit"]), head["at_limit"]
+
+
+@pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 2), ("transition_1", "r", 1),
+                                                        ("transition_2", "r", 1)])
+def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
+    """In every tip interval of the mid-stance transitions (START_MID_LEFT's two push-offs,
+    START_MID_RIGHT's and STOP_MID_RIGHT's one) the toe tip rests within the heel pad's give
+    between the samples too, only the tip is loaded, and the ball leaves the floor."""
+    from deliversim.dynamics.functions import CONTACT_KEYS
+    from deliversim.tasks.dense import evaluate_phase
+    from deliversim.tasks.gait import HEEL_PAD
+
+    o = human_delivery.phases[phase]
+    base = {("transition_1", "l"): START_MID_LEFT, ("transition_1", "r"): START_MID_RIGHT,
+            ("transition_2", "r"): STOP_MID_RIGHT}[phase, side]
+    n = START_MID_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
+    tips = [(a, b) for a, b, mode in rolled(base, 0.1) if mode == "tip"]
+    assert len(tips) == n_tips
+    for a, b in tips:
+        t = np.linspace(a / n, b / n, 101) * o.result.duration
+        m = evaluate_phase(o, t)
+        pts = m.points()
+        drift = np.abs(pts[f"toe_{side}"] - pts[f"toe_{side}"][0]).max(axis=0)
+        assert drift[0] <= HEEL_PAD + 5e-4 and drift[1] <= HEEL_PAD + 5e-4, (a, b, drift)
+        assert pts[f"ball_{side}"][-1, 1] > 2 * HEEL_PAD
+        for k, (s, name) in enumerate(CONTACT_KEYS):
+            if s == side and name != "toe":
+                assert np.all(m.f_contact[1:-1, 2 * k : 2 * k + 2] == 0.0), (a, b, name)
+
+
+def test_the_report_shares_are_the_muscles_and_the_spine_headline_is_the_lift_s(human_delivery, skeleton):
+    """Items 6 and the strength shares: in the walking phases (passive moments and tendon)
+    the share is (net - passive - tendon) / strength, what the solver bounds, recomputed
+    here from deliversim.dynamics.passive; below 0.9 of strength there; the lift and unload
+    keep the net torque; the spine's peak is the lift's or the unload's (within 5 %)."""
+    from deliversim.dynamics.passive import passive_torques, tendon_torques
+    from deliversim.ergonomics.summary import PASSIVE_NOTE, ergonomic_summary, torque_share
+
+    m = human_delivery.dense_motion()
+    share = torque_share(m)
+    weight = (skeleton.total_mass + m.box_mass) * skeleton.gravity
+    f = m.f_contact / weight[:, None]
+    fz = np.column_stack([f[:, 1] + f[:, 3] + f[:, 5], f[:, 7] + f[:, 9] + f[:, 11]])
+    walking = np.isin(m.phase, ("transition_1", "carry", "transition_2"))
+    muscles = np.where(walking[:, None], m.tau - passive_torques(m.q) - tendon_torques(m.q, fz, 600.0), m.tau)
+    expected = np.abs(muscles) / np.where(muscles >= 0, skeleton.tau_upper, -skeleton.tau_lower)
+    np.testing.assert_allclose(share, expected, rtol=1e-9, atol=1e-12)
+    e = ergonomic_summary(m)
+    assert PASSIVE_NOTE in e["notes"]
+    assert max(max(j["peak_share"] for j in e["phases"][p]["joints"].values())
+               for p in ("transition_1", "carry", "transition_2")) < 0.9
+    spine = {p: v["spine"]["peak_abs_Nm"] for p, v in e["phases"].items()}
+    assert e["headline"]["spine_peak_Nm"] == pytest.approx(max(spine["lift"], spine["unload"]), rel=0.05)

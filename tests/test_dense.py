@@ -15,12 +15,18 @@ from deliversim.tasks.dense import OUTPUT_RATE, evaluate_phase, max_root_residua
 from deliversim.tasks.settings import Numerics
 from deliversim.tasks.transition import transition_numerics
 
+CASES = {
+    "human": DeliverySettings(),  # the default (tasks.walking_model)
+    "thesis": DeliverySettings.for_model("thesis"),
+    "thesis_mid_stance": DeliverySettings.for_model("thesis", landing="heel", join="mid_stance"),  # every join C2
+}
 
-@pytest.fixture(scope="module", params=["heel_strike", "mid_stance"])
+
+@pytest.fixture(scope="module", params=list(CASES))
 def delivery(skeleton, request):
-    """The default delivery and the one joined at mid-stance (every join C2)."""
-    mid = DeliverySettings(landing="heel", join="mid_stance")
-    return solve_delivery(skeleton, mid if request.param == "mid_stance" else DeliverySettings())
+    """The default delivery (the human model's), the thesis's and the thesis's joined at
+    mid-stance."""
+    return solve_delivery(skeleton, CASES[request.param])
 
 
 @pytest.fixture(scope="module")
@@ -139,12 +145,12 @@ def test_the_pelvis_does_not_rock_from_knot_to_knot_in_walking(delivery):
 @pytest.mark.parametrize(("weight", "speed"), [(80.0, 1.0), (80.0, 1.4), (160.0, 1.2)])
 def test_the_other_cases_carrying_steps_are_balanced_within_one_percent(skeleton, weight, speed):
     """The thesis's other carrying cases (seeded), at 1 kHz: within 1 % of the body weight."""
-    out = solve_carry(skeleton, CarrySettings(weight=weight, speed=speed))
+    out = solve_carry(skeleton, CarrySettings.for_model("thesis", weight=weight, speed=speed))
     assert max_root_residual(_at_1khz(out, "carry")) <= RESIDUAL_BW * _weight(skeleton)
 
 
 def test_summary_reports_the_largest_root_residual(dense, delivery, skeleton):
-    info = summary(skeleton, "deliver", DeliverySettings().as_dict(), dense, delivery.summary())
+    info = summary(skeleton, "deliver", DeliverySettings.for_model("thesis").as_dict(), dense, delivery.summary())
     assert info["max_root_residual_N"] == pytest.approx(max_root_residual(dense))
     assert info["output_rate_Hz"] == pytest.approx(OUTPUT_RATE)
     assert set(info["max_root_residual_N_per_phase"]) == set(dense.phases)
@@ -156,7 +162,7 @@ def test_contact_forces_are_continuous_at_touch_down_and_lift_off(skeleton):
     the floor at zero, and the vertical GRF has no jump: it changes by less than 5 % of the
     weight between rows 1 ms apart (at most 2.4 % here; before, the landing foot took 492 N
     at its first sample)."""
-    out = solve_carry(skeleton, CarrySettings())
+    out = solve_carry(skeleton, CarrySettings.for_model("thesis"))
     r = out.result
     f = r.f_contact
     assert np.abs(f[0, 0:6]).max() < 1e-6  # the right heel strikes at s = 0 unloaded
@@ -175,7 +181,7 @@ def test_the_other_cases_deliveries_are_balanced_and_their_pelvis_steady(skeleto
     weight at 1 kHz, force and moment (at most 0.83 %), and the walking phases' pelvis
     below PELVIS_HUMAN_ACCELERATION."""
     w = _weight(skeleton)
-    out = solve_delivery(skeleton, DeliverySettings(weight=weight, speed=speed))
+    out = solve_delivery(skeleton, DeliverySettings.for_model("thesis", weight=weight, speed=speed))
     for o, _, _, name in out.parts:
         m = _at_1khz(o, name)
         assert max_root_residual(m) <= RESIDUAL_BW * w and np.abs(m.tau[:, 2]).max() <= RESIDUAL_BW * w, name

@@ -29,7 +29,7 @@ def test_the_reference_band_has_the_published_features():
 
 @pytest.fixture(scope="module")
 def step(skeleton):
-    return solve_carry(skeleton, CarrySettings())
+    return solve_carry(skeleton, CarrySettings.for_model("thesis"))
 
 
 @pytest.mark.parametrize("steps", [1, 3])
@@ -86,7 +86,7 @@ def test_a_step_joined_at_mid_stance_starts_its_cycle_at_the_landing_inside_it(s
     played from its landing (two steps of each, 1 kHz)."""
     from deliversim.tasks.carry_midstance import solve_mid_stance
 
-    settings = CarrySettings(landing="heel", join="mid_stance")
+    settings = CarrySettings.for_model("thesis", landing="heel", join="mid_stance")
     mid = solve_mid_stance(skeleton, settings)
     L, T = mid.extra["step_length_m"], mid.result.duration
     motion = dense_sequence([(mid, k * L, k % 2 == 1, "carry") for k in range(2)], rate=1000.0)
@@ -94,7 +94,7 @@ def test_a_step_joined_at_mid_stance_starts_its_cycle_at_the_landing_inside_it(s
     assert s["side"] == "l"
     assert s["vgrf"][0] < 0.01 and s["vgrf"][s["cycle_percent"] <= 40].max() > 1.0
     assert np.all(s["vgrf"][(s["cycle_percent"] > 62) & (s["cycle_percent"] < 98)] == 0.0)
-    heel = solve_carry(skeleton, CarrySettings(landing="heel"))
+    heel = solve_carry(skeleton, CarrySettings.for_model("thesis", landing="heel"))
     ref = stride(dense_sequence([(heel, k * L, k % 2 == 1, "carry") for k in range(2)], rate=1000.0), T)
     # the same landing, rolling and push-off: the knee within a few degrees (the two steps
     # differ by their joins' rows only: docs/findings/smooth_walking.md, "Joins at mid-stance")

@@ -17,12 +17,12 @@ from deliversim.viz.gait_cycle import stride
 
 @pytest.fixture(scope="module")
 def flat(skeleton):
-    return solve_carry(skeleton, CarrySettings())
+    return solve_carry(skeleton, CarrySettings.for_model("thesis"))
 
 
 @pytest.fixture(scope="module")
 def heel(skeleton):
-    return solve_carry(skeleton, CarrySettings(landing="heel"))
+    return solve_carry(skeleton, CarrySettings.for_model("thesis", landing="heel"))
 
 
 def test_the_heel_landing_converges(heel):
@@ -67,8 +67,8 @@ def test_lighter_rates_and_a_slower_roll_walk_with_a_straighter_knee(skeleton, h
     "The smoothing terms and the heel rocker"): lighter rates and a roll-down to 0.3 of the
     step take the loading knee from ~36 to ~26 deg at 80 N, 1.2 m/s, with a double-hump
     vertical GRF within 1.3 body-plus-box weights, as in people."""
-    num = replace(CarrySettings().numerics, force_rate=1e-4, torque_rate=1e-4)
-    human = solve_carry(skeleton, CarrySettings(landing="heel", rocker_end=0.3, numerics=num))
+    num = replace(CarrySettings.for_model("thesis").numerics, force_rate=1e-4, torque_rate=1e-4)
+    human = solve_carry(skeleton, CarrySettings.for_model("thesis", landing="heel", rocker_end=0.3, numerics=num))
     assert human.result.success and human.result.max_violation <= 1e-6
     assert loading_knee(human) < loading_knee(heel) - 6.0
     assert loading_knee(human) < 28.0

@@ -68,6 +68,6 @@ def test_an_altered_torque_is_caught(lift, lift_tau):
 def test_inverse_dynamics_tool_reproduces_the_default_delivery(skeleton):
     from deliversim.tasks.deliver import DeliverySettings, solve_delivery
 
-    motion = solve_delivery(skeleton, DeliverySettings()).motion
+    motion = solve_delivery(skeleton, DeliverySettings.for_model("thesis")).motion
     err = torque_agreement(motion, opensim_inverse_dynamics(motion))
     assert max(err.values()) < 0.01, err

@@ -14,7 +14,7 @@ from deliversim.tasks.settings import LiftSettings, Numerics
 
 KINDS = ("lift", "lift_still", "lift_from_state", "lift_from_still", "carry", "carry_mid", "transition_start",
          "transition_stop", "transition_start_heel", "transition_stop_flat", "transition_start_mid",
-         "transition_stop_mid")
+         "transition_stop_mid", "carry_mid_human", "transition_start_mid_human", "transition_stop_mid_human")
 assert set(KINDS) == set(seed_problems(None))  # every kind of seed is checked
 
 
@@ -77,10 +77,10 @@ def test_seeded_and_cold_carry_agree(skeleton, monkeypatch):
     """The baseline step from the automatic guess (hundreds of iterations) and from a
     neighbouring seed (a few dozen) is the same optimum (objective 0.1357; the baseline's
     own stored seed sits in another, at 0.1491: docs/findings/carrying.md)."""
-    seeded = solve_carry(skeleton, CarrySettings(), exclude_seeds=("carry__80N_1.2",))
+    seeded = solve_carry(skeleton, CarrySettings.for_model("thesis"), exclude_seeds=("carry__80N_1.2",))
     assert seeded.result.start.startswith(("seed carry__", "blend of seeds")) and "80N_1.2" not in seeded.result.start
     monkeypatch.setenv(seeds.ENV_SWITCH, "0")
-    cold = solve_carry(skeleton, CarrySettings())
+    cold = solve_carry(skeleton, CarrySettings.for_model("thesis"))
     assert cold.result.start.startswith("guess (first solved with the stance knee capped at ")  # the best of the caps
     assert seeded.result.objective == pytest.approx(cold.result.objective, rel=1e-6)
     np.testing.assert_allclose(seeded.motion.q, cold.motion.q, atol=1e-3)
@@ -90,7 +90,7 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
     """80 N at 1.15 m/s lies between stored steps: the blend's parameters are a convex
     combination of its seeds' and nearer to the requested ones than the nearest seed's; the
     solve from it ends at least as low as the solve from the nearest seed alone."""
-    settings = CarrySettings(speed=1.15)
+    settings = CarrySettings.for_model("thesis", speed=1.15)
     pb = carry_problem(skeleton, settings.numerics)
     blended = solve_carry(skeleton, settings)
     params = blended.params
@@ -123,8 +123,8 @@ def test_between_seeds_the_start_is_a_convex_blend_that_reaches_the_same_optimum
 
 
 def test_at_a_seed_the_blend_is_that_seed(skeleton):
-    pb = carry_problem(skeleton, CarrySettings().numerics)
-    own = seeds.nearest("carry", pb, solve_carry(skeleton, CarrySettings()).params)
+    pb = carry_problem(skeleton, CarrySettings.for_model("thesis").numerics)
+    own = seeds.nearest("carry", pb, solve_carry(skeleton, CarrySettings.for_model("thesis")).params)
     assert seeds.blend("carry", pb, pb.unpack_params(own.params)) is None
 
 

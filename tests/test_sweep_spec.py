@@ -171,12 +171,12 @@ def test_a_delivery_sweep_takes_the_walking_numerics(tmp_path):
     own): the spec's cases carry them, and a [numerics] table sets them, ranges checked."""
     from deliversim.cli_errors import UsageError
     from deliversim.sweep.spec import resolve_sweep_spec
-    from deliversim.tasks.carry import carry_numerics
+    from deliversim.tasks.carry import human_numerics
     from deliversim.tasks.settings import Numerics
 
     spec = resolve_sweep_spec(_sweep_args(["--task", "deliver", "--speed", "1.0,1.2"]))
     assert [c["settings"]["speed"] for c in spec.cases()] == [1.0, 1.2]
-    assert all(Numerics(**c["numerics"]) == carry_numerics() for c in spec.cases())
+    assert all(Numerics(**c["numerics"]) == human_numerics() for c in spec.cases())  # the default model's
     f = tmp_path / "s.toml"
     f.write_text('[sweep]\ntask = "deliver"\n[numerics]\nankle_tendon = 600.0\n')
     spec = resolve_sweep_spec(_sweep_args(["--config", str(f)]))

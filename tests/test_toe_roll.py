@@ -18,11 +18,11 @@ ROLL = 0.1
 
 
 def test_the_toe_roll_is_checked():
-    CarrySettings(toe_roll=ROLL).validate()
+    CarrySettings.for_model("thesis", toe_roll=ROLL).validate()
     for bad in (0.15, TOE_OFF, -0.1):
         with pytest.raises(UsageError, match="toe_roll"):
-            CarrySettings(toe_roll=bad).validate()
-    CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL).validate()
+            CarrySettings.for_model("thesis", toe_roll=bad).validate()
+    CarrySettings.for_model("thesis", landing="heel", join="mid_stance", toe_roll=ROLL).validate()
 
 
 def human_settings(**kw) -> CarrySettings:
@@ -31,7 +31,7 @@ def human_settings(**kw) -> CarrySettings:
     the Achilles tendon, and the push-off's roll off the toes; kw: other fields."""
     num = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, passive_moments=True,
                   joint_acceleration=0.01, ankle_tendon=600.0)
-    return CarrySettings(landing="heel", rocker_end=0.3, toe_roll=ROLL, numerics=num, **kw)
+    return CarrySettings.for_model("thesis", landing="heel", rocker_end=0.3, toe_roll=ROLL, numerics=num, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -71,10 +71,10 @@ def test_rolling_off_the_toes_walks_within_normal_walking_at_the_thesis_defaults
 
 
 def test_the_pelvis_tilt_bound_is_checked():
-    CarrySettings(pelvis_tilt=5.0).validate()
+    CarrySettings.for_model("thesis", pelvis_tilt=5.0).validate()
     for bad in (0.5, 31.0):
         with pytest.raises(UsageError, match="pelvis tilt"):
-            CarrySettings(pelvis_tilt=bad).validate()
+            CarrySettings.for_model("thesis", pelvis_tilt=bad).validate()
 
 
 def test_the_pelvis_held_near_upright_costs_almost_nothing_and_flexes_the_hips(skeleton, human):
@@ -96,7 +96,7 @@ def test_the_mid_stance_step_rolls_off_the_toes_too(skeleton):
     toe tip over the last ROLL of its stance, only the tip loaded."""
     from deliversim.tasks.carry_midstance import STANCE_LIFT_OFF, solve_step
 
-    o = solve_step(skeleton, CarrySettings(landing="heel", join="mid_stance", toe_roll=ROLL))
+    o = solve_step(skeleton, CarrySettings.for_model("thesis", landing="heel", join="mid_stance", toe_roll=ROLL))
     r = o.result
     assert r.success and r.max_violation <= 1e-6
     t = np.linspace((STANCE_LIFT_OFF - ROLL) * r.duration, STANCE_LIFT_OFF * r.duration, 201)

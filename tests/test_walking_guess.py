@@ -21,7 +21,7 @@ from deliversim.tasks.walking_guess import GUESS_MAX_EXTENSION
 @pytest.fixture(scope="module")
 def start_case(skeleton):
     """The default delivery's start transition (coarse problem) and its parameters."""
-    settings = DeliverySettings()
+    settings = DeliverySettings.for_model("thesis")
     lift = solve_lift(skeleton, settings.lift(), phase="lift")
     carry = solve_carry(skeleton, settings.carry())
     pb = transition_problem(skeleton, coarse_numerics(transition_numerics("start")), "start")

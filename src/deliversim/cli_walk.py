@@ -179,9 +179,10 @@ def _model_option(p: argparse.ArgumentParser, store: dict) -> None:
     """--model (tasks.walking_model): the defaults of the walking options and [numerics]."""
     from deliversim.tasks.walking_model import MODELS
 
-    p.add_argument("--model", choices=MODELS, default=None, help="the walking model: thesis (the thesis's "
-                   "formulation, the default) or human (heel strike and toe roll, joined at mid-stance, passive "
-                   "joint moments and tendon); the options below and [numerics] override its values", **store)
+    p.add_argument("--model", choices=MODELS, default=None, help="the walking model: human (the default: heel "
+                   "strike and toe roll, joined at mid-stance, passive joint moments and tendon) or thesis (the "
+                   "thesis's formulation: flat feet joined at heel strike); the options below and [numerics] "
+                   "override its values", **store)
 
 
 def _walk_options(p: argparse.ArgumentParser, store: dict, speed_note: str = "") -> None:

@@ -295,7 +295,16 @@ def resolve_run_config(args: argparse.Namespace) -> RunConfig:
     from deliversim.model.body import scale_task, skeleton_for
 
     body = resolve_body(args, data.get("body", {}), path)
-    inputs = replace(defaults, **vals)
+    if hasattr(cmd.settings_cls, "for_model"):
+        # The walking model's fields only where given: its dependent defaults (a flat landing
+        # takes the thesis's join) fill the rest (tasks.walking_model.model_fields).
+        from deliversim.tasks.walking_model import DEFAULT_MODEL, HUMAN_FOOT
+
+        named = set(file_vals) | given
+        vals = {k: v for k, v in vals.items() if k not in HUMAN_FOOT or k in named}
+        inputs = cmd.settings_cls.for_model(model or DEFAULT_MODEL, **vals)
+    else:
+        inputs = replace(defaults, **vals)
     settings = scale_task(inputs, body)
     if hasattr(settings, "leg_length"):  # the default step follows the body's legs
         settings = replace(settings, leg_length=skeleton_for(body).standing_height)

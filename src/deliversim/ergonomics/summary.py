@@ -64,12 +64,40 @@ def segments(motion: Motion) -> list[Segment]:
         out.append(Segment(name if seen[name] == 1 else f"{name}#{seen[name]}", a if k == 0 else a - 1, b, a))
     return out
 
+PASSIVE_NOTE = ("Shares of strength are the muscles': in the phases solved with passive joint moments "
+                "and tendons (the human walking model) the torque less what those tissues give, as the "
+                "solver bounds it; the torques themselves (peaks, spine) are the net joint moments.")
+
 
 def torque_share(motion: Motion) -> np.ndarray:
-    """Per-sample |torque| as a share of the limit in its direction, (N, 14) (1.0 = at the limit)."""
+    """Per-sample |muscle torque| as a share of the strength in its direction, (N, 14) (1.0 =
+    at the limit): the net torque less, in phases solved with passive structures (their
+    info's "passive": Numerics.passive_moments, ankle_tendon), the passive joint moments and
+    the tendon's, which the strength limits leave out (deliversim.dynamics.passive)."""
     skel = motion.skeleton
-    lim = np.where(motion.tau >= 0, skel.tau_upper, -skel.tau_lower)
-    return np.abs(motion.tau) / lim
+    tau = muscle_torques(motion)
+    lim = np.where(tau >= 0, skel.tau_upper, -skel.tau_lower)
+    return np.abs(tau) / lim
+
+
+def muscle_torques(motion: Motion) -> np.ndarray:
+    """(N, 14) the net torques less the passive structures' of each phase (see torque_share)."""
+    from deliversim.dynamics.passive import feet_loads, passive_torques, tendon_torques
+
+    tau = np.array(motion.tau, dtype=float)
+    for name, info in motion.info.items():
+        passive = info.get("passive") if isinstance(info, dict) else None
+        rows = np.asarray(motion.phase) == name
+        if not passive or not rows.any():
+            continue
+        q = motion.q[rows]
+        if passive.get("passive_moments"):
+            tau[rows] -= passive_torques(q)
+        if passive.get("ankle_tendon"):
+            weight = (motion.skeleton.total_mass + motion.box_mass[rows]) * motion.skeleton.gravity
+            fz = feet_loads(motion.f_contact[rows] / weight[:, None])
+            tau[rows] -= tendon_torques(q, fz, passive["ankle_tendon"])
+    return tau
 
 
 def _interval_weights(t: np.ndarray) -> np.ndarray:
@@ -198,5 +226,6 @@ def ergonomic_summary(motion: Motion, task: NioshTask | None = None) -> dict:
         "niosh": niosh,
         "niosh_task": task.as_dict(),
         "headline": headline,
-        "notes": [ARM_NOTE, SPINE_NOTE],
+        "notes": [ARM_NOTE, SPINE_NOTE] + [PASSIVE_NOTE] * any(
+            isinstance(i, dict) and i.get("passive") for i in motion.info.values()),
     }

@@ -17,6 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from deliversim.cli_errors import UsageError
 from deliversim.tasks.settings import UNLOAD_DEFAULTS
 
@@ -113,9 +115,20 @@ def _walk_kind(name: str) -> SweepTask:
         settings.validate() if name == "carry" else settings.validate(skel)  # a delivery: its box below the chin
 
     def prepare(skel, settings):
-        from deliversim.tasks.carry import carry_problem
+        if name == "deliver":
+            from deliversim.tasks.deliver import prepare as prepare_delivery
 
-        carry_problem(skel, (settings if name == "carry" else settings.carry()).numerics)
+            prepare_delivery(skel, settings)
+            return
+        from deliversim.tasks.carry import carry_problem
+        from deliversim.tasks.carry_midstance import mid_stance_problem
+
+        if settings.join == "mid_stance":
+            mid_stance_problem(skel, settings.numerics, settings.rocker_end, settings.toe_roll,
+                               np.radians(settings.pelvis_tilt))
+        else:
+            carry_problem(skel, settings.numerics, settings.landing == "heel", settings.rocker_end,
+                          settings.toe_roll, np.radians(settings.pelvis_tilt))
 
     def solve(skel, settings):
         if name == "carry":
@@ -130,8 +143,9 @@ def _walk_kind(name: str) -> SweepTask:
 
     def misses():
         from deliversim.tasks.carry import carry_problem
+        from deliversim.tasks.carry_midstance import _mid_stance_problem
 
-        return carry_problem.cache_info().misses
+        return carry_problem.cache_info().misses + _mid_stance_problem.cache_info().misses
 
     params = ("weight", "speed") if name == "carry" else ("weight", "speed", "d1", "h1", "d2", "h2")
     return SweepTask(name, params, defaults, check, prepare, solve, misses)

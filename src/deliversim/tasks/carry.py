@@ -132,6 +132,22 @@ def carry_numerics() -> Numerics:
     )
 
 
+HUMAN_RATES = 1e-4  # the human model's force- and torque-rate weights in the step (FORCE_RATE: 1e-3)
+HUMAN_JOINT_ACCELERATION = 0.01  # its Numerics.joint_acceleration
+HUMAN_ANKLE_TENDON = 600.0  # N m/rad, its Numerics.ankle_tendon
+# The human model's foot (tasks.walking_model), CarrySettings's and DeliverySettings's defaults.
+HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.1, "pelvis_tilt": 5.0}
+THESIS_FOOT = {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCKER_END, "toe_roll": 0.0,
+               "pelvis_tilt": PELVIS_TILT_DEG}
+
+
+def human_numerics() -> Numerics:
+    """The human model's walking numerics: carry_numerics() with the objective's terms of
+    tasks.walking_model (rates 1e-4, passive moments, the tendon, joint accelerations)."""
+    return replace(carry_numerics(), force_rate=HUMAN_RATES, torque_rate=HUMAN_RATES, passive_moments=True,
+                   joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON)
+
+
 @dataclass(frozen=True)
 class CarrySettings:
     """One carrying step: speed (m/s), step length (m; None = default_step_length for legs
@@ -145,19 +161,21 @@ class CarrySettings:
     its toes' tip, the toes leaving the floor from the ball forward (0: it pivots on the
     ball until toe-off, as in the thesis; on a knot, below TOE_OFF:
     docs/findings/carrying.md, "Rolling off the toes"), pelvis_tilt: the bound on the pelvis's
-    pitch while walking (deg; 30, the data file's, by default; people's pelvis stays within
-    a few degrees of its standing tilt: docs/findings/carrying.md, "The pelvis's tilt")."""
+    pitch while walking (deg; 30, the data file's, in the thesis model; people's pelvis stays
+    within a few degrees of its standing tilt: docs/findings/carrying.md, "The pelvis's tilt")."""
 
     speed: float = 1.2
     weight: float = 80.0
     step_length: float | None = None
     discomfort: float = C_DISCOMFORT_CARRY
-    landing: str = "flat"
-    rocker_end: float = HEEL_ROCKER_END
-    join: str = "heel_strike"
-    toe_roll: float = 0.0
-    pelvis_tilt: float = PELVIS_TILT_DEG
-    numerics: Numerics = field(default_factory=carry_numerics)
+    # The defaults are the human walking model's (HUMAN_FOOT, human_numerics;
+    # tasks.walking_model); CarrySettings.for_model("thesis") is the thesis's step.
+    landing: str = HUMAN_FOOT["landing"]
+    rocker_end: float = HUMAN_FOOT["rocker_end"]
+    join: str = HUMAN_FOOT["join"]
+    toe_roll: float = HUMAN_FOOT["toe_roll"]
+    pelvis_tilt: float = HUMAN_FOOT["pelvis_tilt"]
+    numerics: Numerics = field(default_factory=human_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
     @classmethod
@@ -166,7 +184,7 @@ class CarrySettings:
         fields `given` over the model's."""
         from deliversim.tasks.walking_model import model_fields
 
-        return cls(**(model_fields(model) | given))
+        return cls(**model_fields(model, given))
 
     @property
     def length(self) -> float:

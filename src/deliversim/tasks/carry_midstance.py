@@ -56,6 +56,7 @@ from deliversim.tasks.lift import PhaseOutcome, SolveFailedError
 from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.seeds import solve_from_seed_or_guess
 from deliversim.tasks.settings import Numerics
+from deliversim.tasks.walking_model import seed_tag
 
 HALF = 0.5  # the shift from the heel-strike step: the left lands at s = HALF
 STANCE_HEEL_OFF, STANCE_LIFT_OFF = 0.2, 0.7  # the right foot's events (0.7 and 1.2 of the heel-strike step)
@@ -152,7 +153,8 @@ def shifted_half_a_step(heel_strike: PhaseOutcome, pb: CompiledPhase, step_lengt
 def solve_mid_stance(
     skel: Skeleton, settings: CarrySettings, exclude_seeds: tuple[str, ...] = (), x0: np.ndarray | None = None
 ) -> PhaseOutcome:
-    """Solve the mid-stance step: from the stored seeds ('carry_mid'), else from the
+    """Solve the mid-stance step: from the stored seeds ('carry_mid', 'carry_mid_human' for
+    the human model's foot: walking_model.seed_tag), else from the
     flat-landing heel-strike step with the same inputs (from its seeds, or cold) shifted
     half a step (fewer iterations than through the heel-landing step: docs/findings/
     smooth_walking.md, "Its cold path"); x0, a guess of the heel-strike step with these
@@ -162,6 +164,7 @@ def solve_mid_stance(
                             float(np.radians(settings.pelvis_tilt)))
     box_mass = settings.weight / skel.gravity
     params = step_params(settings, box_mass)
+    kind = "carry_mid" + seed_tag(settings)
 
     def from_heel_strike():
         heel_strike = replace(settings, join="heel_strike")
@@ -172,12 +175,12 @@ def solve_mid_stance(
         return shifted_half_a_step(step, pb, settings.length)
 
     if x0 is None:
-        r = solve_from_seed_or_guess("carry_mid", pb, params, from_heel_strike, exclude_seeds)
+        r = solve_from_seed_or_guess(kind, pb, params, from_heel_strike, exclude_seeds)
     else:
         r = pb.solve(params, from_heel_strike(), start="the heel-strike step shifted")
     if not r.success:
         raise SolveFailedError("carry", r)
-    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, "carry_mid", pb, params)
+    out = PhaseOutcome(to_walking_motion(skel, r, box_mass, "carry"), r, pb.build_time, kind, pb, params)
     ex = r.x[pb.layout.slices()["extra"]]
     out.extra = {
         "box_offset_m": [float(v) for v in ex[:2]],

@@ -31,13 +31,12 @@ from deliversim.motion.shift import shift_motion
 from deliversim.tasks import deliver_mid, progress, threads, workers
 from deliversim.tasks.carry import (
     C_DISCOMFORT_CARRY,
-    HEEL_ROCKER_END,
-    PELVIS_TILT_DEG,
+    HUMAN_FOOT,
     THESIS_LEG_LENGTH,
     TOE_OFF,
     CarrySettings,
-    carry_numerics,
     carry_problem,
+    human_numerics,
     solve_carry,
     to_walking_motion,
     walking_guess,
@@ -59,6 +58,7 @@ from deliversim.tasks.transition import (
     transition_numerics,
     transition_problem,
 )
+from deliversim.tasks.walking_model import seed_tag
 
 # What a cold start's first solve relaxes (summary.json's "start" of the phase).
 RELAXED = (f"the root residual relaxed to {' and '.join(f'{r:g}' for r in ROOT_RESIDUAL_STEPS)} weights "
@@ -91,15 +91,17 @@ class DeliverySettings:
     d3: float = 0.5
     h3: float = 0.3
     unload_duration: float = 1.0
-    landing: str = "flat"  # the carrying step's touch-down (CarrySettings.landing); 'heel': see stop_kind
-    join: str = "heel_strike"  # where the walking phases join (CarrySettings.join); 'mid_stance': tasks.deliver_mid
-    rocker_end: float = HEEL_ROCKER_END  # CarrySettings.rocker_end (a heel landing's roll-down)
-    toe_roll: float = 0.0  # CarrySettings.toe_roll, in the step and the mid-stance transitions' push-offs
-    pelvis_tilt: float = PELVIS_TILT_DEG  # deg, CarrySettings.pelvis_tilt (the carrying step's)
-    # The walking phases' numerics (the carrying step's; the transitions take its objective
-    # terms and model options on their own grid: transition.transition_numerics). The lift
-    # and the unload keep the thesis's (LiftSettings).
-    numerics: Numerics = field(default_factory=carry_numerics)
+    # The walking fields default to the human model's (carry.HUMAN_FOOT, human_numerics;
+    # tasks.walking_model); DeliverySettings.for_model("thesis") is the thesis's delivery.
+    landing: str = HUMAN_FOOT["landing"]  # the step's touch-down (CarrySettings.landing); 'heel': see stop_kind
+    join: str = HUMAN_FOOT["join"]  # where the walking phases join (CarrySettings.join); 'mid_stance': deliver_mid
+    rocker_end: float = HUMAN_FOOT["rocker_end"]  # CarrySettings.rocker_end (a heel landing's roll-down)
+    toe_roll: float = HUMAN_FOOT["toe_roll"]  # CarrySettings.toe_roll; with join 'mid_stance' the transitions' too
+    pelvis_tilt: float = HUMAN_FOOT["pelvis_tilt"]  # deg, CarrySettings.pelvis_tilt (the carrying step's)
+    # The walking phases' numerics (the carrying step's; the transitions take its model
+    # options and objective terms on their own grid: transition.transition_numerics). The
+    # lift and the unload keep the thesis's (LiftSettings).
+    numerics: Numerics = field(default_factory=human_numerics)
     leg_length: float = THESIS_LEG_LENGTH  # m, the body's hip height (derived from the body, not an input)
 
     @classmethod
@@ -108,7 +110,7 @@ class DeliverySettings:
         the fields `given` over the model's."""
         from deliversim.tasks.walking_model import model_fields
 
-        return cls(**(model_fields(model) | given))
+        return cls(**model_fields(model, given))
 
     @property
     def start_kind(self) -> str:
@@ -152,9 +154,6 @@ class DeliverySettings:
             raise UsageError(f"steps = {self.steps} is out of range; allowed: whole numbers 1..{MAX_STEPS}")
         self.lift().validate()
         self.carry().validate()
-        if self.toe_roll and self.join != "mid_stance":
-            raise UsageError("toe_roll in a delivery needs join = 'mid_stance' (the heel-strike transitions "
-                             "push off on the ball)")
         self.unload().validate()
         return self
 
@@ -177,10 +176,12 @@ def check_carry_height(skel: Skeleton, h2: float) -> None:
 
 
 def transition_of(skel: Skeleton, settings: DeliverySettings, kind: str, coarse: bool = False) -> CompiledPhase:
-    """The compiled transition `kind` of this delivery (its walking numerics and toe roll;
-    coarse: on refine.coarse_numerics's grid, for a cold start's first solve)."""
+    """The compiled transition `kind` of this delivery (its walking numerics and, in the
+    mid-stance kinds, its toe roll: the heel-strike kinds push off on the ball; coarse: on
+    refine.coarse_numerics's grid, for a cold start's first solve)."""
     num = transition_numerics(kind, settings.numerics)
-    return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, settings.toe_roll)
+    roll = settings.toe_roll if kind in ("start_mid", "stop_mid") else 0.0
+    return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, roll)
 
 
 @dataclass
@@ -204,11 +205,12 @@ class DeliveryOutcome:
 def _solve_transition(skel, settings, kind, params, guess, phase) -> tuple[PhaseOutcome, np.ndarray]:
     """Warm start from the stored seeds (a blend or the nearest), else from guess() (x0)."""
     pb = transition_of(skel, settings, kind)
-    r: SolveResult = solve_from_seed_or_guess(f"transition_{kind}", pb, params, guess)
+    seed_kind = f"transition_{kind}{seed_tag(settings)}"
+    r: SolveResult = solve_from_seed_or_guess(seed_kind, pb, params, guess)
     if not r.success:
         raise SolveFailedError(phase, r)
     motion = to_walking_motion(skel, r, float(params["box_mass"]), phase)
-    return PhaseOutcome(motion, r, pb.build_time, f"transition_{kind}", pb, params), r.x
+    return PhaseOutcome(motion, r, pb.build_time, seed_kind, pb, params), r.x
 
 
 def step_problem(skel: Skeleton, settings: DeliverySettings) -> CompiledPhase:

@@ -70,7 +70,8 @@ def evaluate_phase(outcome, t: np.ndarray, phase: str | None = None) -> Motion:
     tau_fn = dynamics_functions(skel).inverse_dynamics.map(n)
     tau = np.asarray(tau_fn(q.T, qd.T, qdd.T, box_mass, f.T, np.zeros((N_CONTACT, n)))).T
     name = phase or str(outcome.motion.phase[0])
-    return Motion(skel, t, q, qd, qdd, tau, f, np.full(n, box_mass), np.array([name] * n), info={name: {}})
+    info = {name: {"passive": dict(pb.passive)} if any(pb.passive.values()) else {}}
+    return Motion(skel, t, q, qd, qdd, tau, f, np.full(n, box_mass), np.array([name] * n), info=info)
 
 
 def max_root_residual(m: Motion) -> float:

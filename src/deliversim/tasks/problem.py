@@ -36,7 +36,7 @@ from __future__ import annotations
 import hashlib
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -585,6 +585,7 @@ class PhaseProblem:
             assembled,
             self.num.seeded_mumps_pivot_order,
             self.num.seeded_bound_relax_factor,
+            {"passive_moments": self.num.passive_moments, "ankle_tendon": self.num.ankle_tendon},
         )
 
 
@@ -685,6 +686,9 @@ class CompiledPhase:
     assembled: AssembledNLP | None = None  # the cheap expressions and per-sample blocks behind nlp
     seeded_pivot_order: int = 7  # MUMPS's ordering from seeds (Numerics.seeded_mumps_pivot_order)
     seeded_bound_relax_factor: float = 1e-8  # IPOPT's bound relaxation there (Numerics.seeded_bound_relax_factor)
+    # The passive structures the strength limits leave out (Numerics.passive_moments,
+    # ankle_tendon): what the muscles' share of their strength subtracts (ergonomics.summary).
+    passive: dict = field(default_factory=lambda: {"passive_moments": False, "ankle_tendon": 0.0})
 
     def __post_init__(self) -> None:
         self._warm_solver: ca.Function | None = None

@@ -6,9 +6,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
+
 from deliversim.model.skeleton import Skeleton
-from deliversim.tasks.carry import CarrySettings, carry_problem
+from deliversim.tasks.carry import carry_numerics, carry_problem
 from deliversim.tasks.carry_midstance import mid_stance_problem
+from deliversim.tasks.deliver import DeliverySettings
 from deliversim.tasks.lift import lift_problem
 from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.settings import Numerics
@@ -27,9 +30,16 @@ def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Cal
         "lift_still": lambda: lift_problem(skel, num(Numerics()), False, True),
         "lift_from_state": lambda: lift_problem(skel, num(Numerics()), True),
         "lift_from_still": lambda: lift_problem(skel, num(Numerics()), True, False, True),
-        "carry": lambda: carry_problem(skel, num(CarrySettings().numerics)),
-        "carry_mid": lambda: mid_stance_problem(skel, num(CarrySettings().numerics)),
+        "carry": lambda: carry_problem(skel, num(carry_numerics())),
+        "carry_mid": lambda: mid_stance_problem(skel, num(carry_numerics())),
     }
     for kind in KINDS:
         out[f"transition_{kind}"] = lambda kind=kind: transition_problem(skel, num(transition_numerics(kind)), kind)
+    # The human model's delivery (tasks.walking_model): its own step and mid-stance transitions.
+    h = DeliverySettings.for_model("human")
+    out["carry_mid_human"] = lambda: mid_stance_problem(skel, num(h.numerics), h.rocker_end, h.toe_roll,
+                                                        np.radians(h.pelvis_tilt))
+    for kind in ("start_mid", "stop_mid"):
+        out[f"transition_{kind}_human"] = lambda kind=kind: transition_problem(
+            skel, num(transition_numerics(kind, h.numerics)), kind, h.toe_roll)
     return out

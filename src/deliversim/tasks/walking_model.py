@@ -6,7 +6,7 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
 - 'thesis': the thesis's formulation (chapters 5 and 6): flat landings joined at heel
   strike, the trailing foot pivoting on its ball to toe-off, the torque-squared effort,
   rigid feet, no passive structures; reproduces the thesis's figures.
-- 'human': extended where human physiology differs (docs/findings/carrying.md): the heel
+- 'human' (the default): extended where human physiology differs (docs/findings/carrying.md): the heel
   lands and rolls down over 0.3 of a step (Perry & Burnfield 2010's heel rocker), the steps
   join at mid-stance (C2 joins), the push-off rolls off the toes' tip over 0.1 of a step
   (forefoot rocker), the pelvis within 5 deg of level, passive joint moments (Riener &
@@ -17,30 +17,32 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from deliversim.cli_errors import UsageError
-from deliversim.tasks.carry import HEEL_ROCKER_END, PELVIS_TILT_DEG, carry_numerics
-from deliversim.tasks.settings import Numerics
+from deliversim.tasks.carry import HEEL_ROCKER_END, HUMAN_FOOT, THESIS_FOOT, carry_numerics, human_numerics
 
-MODELS = ("thesis", "human")
-HUMAN_RATES = 1e-4  # the step's force- and torque-rate weights (carry_numerics: 1e-3)
-HUMAN_JOINT_ACCELERATION = 0.01  # Numerics.joint_acceleration
-HUMAN_ANKLE_TENDON = 600.0  # N m/rad, Numerics.ankle_tendon
+MODELS = ("human", "thesis")
+DEFAULT_MODEL = "human"  # CarrySettings's and DeliverySettings's defaults
 
 
-def human_numerics() -> Numerics:
-    """The human model's walking numerics: carry_numerics() with its objective's terms."""
-    return replace(carry_numerics(), force_rate=HUMAN_RATES, torque_rate=HUMAN_RATES, passive_moments=True,
-                   joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON)
-
-
-def model_fields(model: str) -> dict:
-    """The fields a walking model sets (CarrySettings's and DeliverySettings's names)."""
+def model_fields(model: str, given: dict | None = None) -> dict:
+    """The fields walking model `model` sets (CarrySettings's and DeliverySettings's names),
+    with `given` over them. A flat landing given under the human model also takes the
+    thesis's join and roll-down (the flat landing inside a mid-stance step is not built),
+    the rest of the model staying."""
     if model not in MODELS:
         raise UsageError(f"model = {model!r} is not one of {', '.join(MODELS)}")
-    if model == "thesis":
-        return {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCKER_END, "toe_roll": 0.0,
-                "pelvis_tilt": PELVIS_TILT_DEG, "numerics": carry_numerics()}
-    return {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.1, "pelvis_tilt": 5.0,
-            "numerics": human_numerics()}
+    given = dict(given or {})
+    out = (THESIS_FOOT | {"numerics": carry_numerics()}) if model == "thesis" else (
+        HUMAN_FOOT | {"numerics": human_numerics()})
+    if given.get("landing") == "flat":
+        out |= {"join": "heel_strike", "rocker_end": HEEL_ROCKER_END}
+    return out | given
+
+
+def seed_tag(settings) -> str:
+    """'_human' for a step joined at mid-stance with the human model's foot (its heel roll,
+    toe roll and pelvis bound: the structure of its step and transitions), else '': the
+    suffix of the seed kinds its phases are stored under ('carry_mid_human', ...), so that
+    each kind's seeds are solutions of one problem (tests/test_seeds.py). settings: a
+    CarrySettings or DeliverySettings."""
+    return "_human" if all(getattr(settings, k) == v for k, v in HUMAN_FOOT.items()) else ""
