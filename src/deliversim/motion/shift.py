@@ -20,4 +20,6 @@ def shift_motion(m: Motion, dy: float, mirror: bool, phase: str, t0: float = 0.0
     if mirror:
         q, qd, qdd, tau, f = q[:, MIRROR], qd[:, MIRROR], qdd[:, MIRROR], tau[:, MIRROR], f[:, CONTACT_MIRROR]
     q[:, 0] += dy
-    return Motion(m.skeleton, m.time + t0, q, qd, qdd, tau, f, m.box_mass, np.array([phase] * len(m.time)))
+    info = {phase: next(iter(m.info.values()))} if len(m.info) == 1 else {}  # its one phase's facts, renamed
+    labels = np.array([phase] * len(m.time))
+    return Motion(m.skeleton, m.time + t0, q, qd, qdd, tau, f, m.box_mass, labels, info=info)
