@@ -79,8 +79,9 @@ POLISH_MOVE = 1e-4  # ... and moves its control points by less than this (rad, m
 
 
 def polish(pb, params: dict, r):
-    """A point from which a re-solve takes at most POLISH_ITERATIONS and moves the control
-    points by less than POLISH_MOVE: on a flat optimum (the 1.4 m/s step; a swinging toe's
+    """A point from which a re-solve takes at most POLISH_ITERATIONS, moves the control
+    points by less than POLISH_MOVE and converges to IPOPT's tolerance (not its acceptable
+    level): on a flat optimum (the 1.4 m/s step; a swinging toe's
     pitch) IPOPT stops at points from which a re-solve still takes 15 iterations or moves
     a toe by 1e-3 rad, so it is re-solved from where it stopped (at most 6 times)."""
     for _ in range(6):
@@ -88,7 +89,7 @@ def polish(pb, params: dict, r):
         if not again.success:
             break
         move = np.abs(pb.layout.unpack(again.x)["C"] - pb.layout.unpack(r.x)["C"]).max()
-        if again.iterations <= POLISH_ITERATIONS and move < POLISH_MOVE:
+        if again.iterations <= POLISH_ITERATIONS and move < POLISH_MOVE and again.status == "Solve_Succeeded":
             break
         r = again
     return r

@@ -239,7 +239,7 @@ def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monke
     failure, after both workers have ended."""
     from dataclasses import replace
 
-    import deliversim.tasks.deliver as deliver
+    import deliversim.tasks.deliver_mid as deliver_mid
     from deliversim.tasks.lift import SolveFailedError
     from deliversim.tasks.transition import transition_numerics
 
@@ -247,6 +247,6 @@ def test_a_failed_phase_in_a_worker_fails_the_delivery_naming_it(skeleton, monke
         num = transition_numerics(kind, walking)
         return replace(num, max_iter=1) if kind == "stop" else num
 
-    monkeypatch.setattr(deliver, "transition_numerics", starved)
+    monkeypatch.setattr(deliver_mid, "transition_numerics", starved)  # what the transitions are built from
     with pytest.raises(SolveFailedError, match="transition_2"):
         solve_delivery(skeleton, DeliverySettings.for_model("thesis", weight=90.0, speed=1.1))

@@ -51,6 +51,23 @@ def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
         rolled([(0, 1, "pivot"), (1, 5, "swing")], 0.1)
 
 
+def test_every_heel_landing_rolls_down_as_long_as_the_steps():
+    """rolled(..., rocker_end): each heel landing of the mid-stance transitions lasts
+    rocker_end of a step (3 knot intervals for the human model's 0.3), the flat foot after it
+    starts that much later, nothing else moves; up to the mid-stance step's largest (0.4)."""
+    for leg, n in ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
+                   (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS)):
+        for rocker in (0.3, 0.4):
+            r = rolled(leg, 0.0, rocker)
+            assert r[0][0] == 0 and r[-1][1] == n and all(a[1] == b[0] for a, b in zip(r, r[1:], strict=False))
+            heels = [(a, b) for a, b, mode in r if mode == "heel"]
+            assert heels and all(b - a == round(10 * rocker) for a, b in heels)
+            assert [a for a, _ in heels] == [a for a, _, mode in leg if mode == "heel"]  # the same touch-downs
+            assert [e for e in r if e[2] not in ("heel", "flat")] == [e for e in leg if e[2] not in ("heel", "flat")]
+    with pytest.raises(ValueError, match="leaves no flat foot"):
+        rolled([(0, 2, "heel"), (2, 3, "flat")], 0.0, 0.3)
+
+
 def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
     """The model options and objective terms come from the delivery's [numerics]; the grid
     and the rates stay the transition's (the default walking numerics give the transitions
@@ -120,8 +137,7 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     the model's fields, any field given over them, the option over the file; a bad model
     is a one-line usage error."""
     from deliversim.config import resolve_run_config
-    from deliversim.tasks.carry import CarrySettings
-    from deliversim.tasks.walking_model import human_numerics
+    from deliversim.tasks.carry import CarrySettings, human_numerics
 
     h = DeliverySettings.for_model("human")
     assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.1, 5.0)
@@ -192,7 +208,7 @@ def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase
     base = {("transition_1", "l"): START_MID_LEFT, ("transition_1", "r"): START_MID_RIGHT,
             ("transition_2", "r"): STOP_MID_RIGHT}[phase, side]
     n = START_MID_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
-    tips = [(a, b) for a, b, mode in rolled(base, 0.1) if mode == "tip"]
+    tips = [(a, b) for a, b, mode in rolled(base, 0.1, 0.3) if mode == "tip"]
     assert len(tips) == n_tips
     for a, b in tips:
         t = np.linspace(a / n, b / n, 101) * o.result.duration

@@ -135,6 +135,10 @@ def carry_numerics() -> Numerics:
 HUMAN_RATES = 1e-4  # the human model's force- and torque-rate weights in the step (FORCE_RATE: 1e-3)
 HUMAN_JOINT_ACCELERATION = 0.01  # its Numerics.joint_acceleration
 HUMAN_ANKLE_TENDON = 600.0  # N m/rad, its Numerics.ankle_tendon
+# Its Numerics.pelvis_acceleration: the start turns the pelvis from the lift's 30 deg of tilt
+# to the step's 5 within a second; at 1e-2 it did so at 22 rad/s^2, at 0.1 at 8, 2 % dearer
+# (docs/findings/carrying.md, "The human model in the delivery").
+HUMAN_PELVIS_ACCELERATION = 0.1
 # The human model's foot (tasks.walking_model), CarrySettings's and DeliverySettings's defaults.
 HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.1, "pelvis_tilt": 5.0}
 THESIS_FOOT = {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCKER_END, "toe_roll": 0.0,
@@ -145,7 +149,27 @@ def human_numerics() -> Numerics:
     """The human model's walking numerics: carry_numerics() with the objective's terms of
     tasks.walking_model (rates 1e-4, passive moments, the tendon, joint accelerations)."""
     return replace(carry_numerics(), force_rate=HUMAN_RATES, torque_rate=HUMAN_RATES, passive_moments=True,
-                   joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON)
+                   joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON,
+                   pelvis_acceleration=HUMAN_PELVIS_ACCELERATION)
+
+
+MODELS = ("human", "thesis")  # the walking models (tasks.walking_model)
+DEFAULT_MODEL = "human"  # CarrySettings's and DeliverySettings's defaults
+
+
+def model_fields(model: str, given: dict | None = None) -> dict:
+    """The fields walking model `model` sets (CarrySettings's and DeliverySettings's names),
+    with `given` over them. A flat landing given under the human model also takes the
+    thesis's join and roll-down (the flat landing inside a mid-stance step is not built),
+    the rest of the model staying (tasks.walking_model)."""
+    if model not in MODELS:
+        raise UsageError(f"model = {model!r} is not one of {', '.join(MODELS)}")
+    given = dict(given or {})
+    out = (THESIS_FOOT | {"numerics": carry_numerics()}) if model == "thesis" else (
+        HUMAN_FOOT | {"numerics": human_numerics()})
+    if given.get("landing") == "flat":
+        out |= {"join": "heel_strike", "rocker_end": HEEL_ROCKER_END}
+    return out | given
 
 
 @dataclass(frozen=True)
@@ -182,8 +206,6 @@ class CarrySettings:
     def for_model(cls, model: str, **given) -> CarrySettings:
         """The step of walking model `model` ('thesis', 'human': tasks.walking_model), the
         fields `given` over the model's."""
-        from deliversim.tasks.walking_model import model_fields
-
         return cls(**model_fields(model, given))
 
     @property

@@ -37,12 +37,14 @@ from deliversim.tasks.carry import (
     CarrySettings,
     carry_problem,
     human_numerics,
+    model_fields,
     solve_carry,
     to_walking_motion,
     walking_guess,
 )
 from deliversim.tasks.carry_midstance import solve_step
 from deliversim.tasks.coordinates import foot_space_of
+from deliversim.tasks.deliver_mid import transition_of
 from deliversim.tasks.dense import OUTPUT_RATE, dense_sequence
 from deliversim.tasks.lift import PhaseOutcome, SolveFailedError, lift_problem, solve_lift
 from deliversim.tasks.problem import CompiledPhase, SolveResult
@@ -56,7 +58,6 @@ from deliversim.tasks.transition import (
     box_ceiling,
     first_step,
     transition_numerics,
-    transition_problem,
 )
 from deliversim.tasks.walking_model import seed_tag
 
@@ -108,8 +109,6 @@ class DeliverySettings:
     def for_model(cls, model: str, **given) -> DeliverySettings:
         """The delivery of walking model `model` ('thesis', 'human': tasks.walking_model),
         the fields `given` over the model's."""
-        from deliversim.tasks.walking_model import model_fields
-
         return cls(**model_fields(model, given))
 
     @property
@@ -173,15 +172,6 @@ def check_carry_height(skel: Skeleton, h2: float) -> None:
             f"h2 = {h2:g} m puts the box's top {h2 + BOX_SIZE / 2:.2f} m above the floor, over this body's chin "
             f"({chin:.2f} m standing), where it cannot be carried; lower h2 to at most {chin - BOX_SIZE / 2:.2f} m "
             "or scale the task with the body (--scale-task)")
-
-
-def transition_of(skel: Skeleton, settings: DeliverySettings, kind: str, coarse: bool = False) -> CompiledPhase:
-    """The compiled transition `kind` of this delivery (its walking numerics and, in the
-    mid-stance kinds, its toe roll: the heel-strike kinds push off on the ball; coarse: on
-    refine.coarse_numerics's grid, for a cold start's first solve)."""
-    num = transition_numerics(kind, settings.numerics)
-    roll = settings.toe_roll if kind in ("start_mid", "stop_mid") else 0.0
-    return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, roll)
 
 
 @dataclass

@@ -22,10 +22,12 @@ from dataclasses import replace
 import numpy as np
 
 from deliversim.motion.bspline import basis, fit
+from deliversim.tasks.carry import HEEL_ROCKER_END
 from deliversim.tasks.carry_midstance import HALF
 from deliversim.tasks.gait import MIRROR_U, mirror_forces
 from deliversim.tasks.lift import PhaseOutcome
 from deliversim.tasks.problem import CompiledPhase
+from deliversim.tasks.refine import coarse_numerics
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
     START_MID_INTERVALS,
@@ -34,6 +36,8 @@ from deliversim.tasks.transition import (
     STOP_MID_INTERVALS,
     STOP_MID_RIGHT,
     box_ceiling,
+    transition_numerics,
+    transition_problem,
 )
 from deliversim.tasks.walking_guess import walking_guess
 
@@ -177,7 +181,6 @@ def problems(skel, settings) -> list[CompiledPhase]:
     """The solvers a mid-stance delivery uses besides the lift's, the unload's and the
     heel-strike step's (tasks.deliver.prepare): the mid-stance step, both mid transitions."""
     from deliversim.tasks.carry_midstance import mid_stance_problem
-    from deliversim.tasks.deliver import transition_of
 
     c = settings.carry()
     return [
@@ -190,3 +193,13 @@ def flat_settings(settings):
     """The same delivery with flat landings and heel-strike joins (its stop guesses ours)."""
     return replace(settings, landing="flat", join="heel_strike")
 
+
+def transition_of(skel, settings, kind: str, coarse: bool = False) -> CompiledPhase:
+    """The compiled transition `kind` of a delivery (DeliverySettings: its walking numerics
+    and, in the mid-stance kinds, its toe roll and heel roll-down; the heel-strike kinds push
+    off on the ball and roll down as the thesis's); coarse: on refine.coarse_numerics's
+    grid, for a cold start's first solve."""
+    num = transition_numerics(kind, settings.numerics)
+    mid = kind in ("start_mid", "stop_mid")
+    roll, rocker = (settings.toe_roll, settings.rocker_end) if mid else (0.0, HEEL_ROCKER_END)
+    return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, roll, rocker)

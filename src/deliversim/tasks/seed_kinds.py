@@ -41,5 +41,5 @@ def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Cal
                                                         np.radians(h.pelvis_tilt))
     for kind in ("start_mid", "stop_mid"):
         out[f"transition_{kind}_human"] = lambda kind=kind: transition_problem(
-            skel, num(transition_numerics(kind, h.numerics)), kind, h.toe_roll)
+            skel, num(transition_numerics(kind, h.numerics)), kind, h.toe_roll, h.rocker_end)
     return out

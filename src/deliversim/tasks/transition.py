@@ -35,6 +35,7 @@ from deliversim.motion.motion import Motion
 from deliversim.tasks.carry import (
     BOX_BAND,
     BOX_OFFSET_BOUNDS,
+    HEEL_ROCKER_END,
     TOE_OFF,
     carry_numerics,
     hold_box,
@@ -122,18 +123,22 @@ def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
 
-def transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0) -> CompiledPhase:
+def transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0,
+                       rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
     """The compiled transition (_transition_problem), built once however it is called;
-    toe_roll (fraction of a carrying step, CarrySettings.toe_roll): every push-off of the
-    mid-stance kinds ends rolling off the toes' tip for that long (0: on the ball to
-    lift-off; the other kinds have no roll)."""
-    if toe_roll and kind not in ("start_mid", "stop_mid"):
-        raise ValueError(f"a toe roll is built into the mid-stance transitions only, not {kind!r}")
-    return _transition_problem(skel, numerics, kind, float(toe_roll))
+    toe_roll and rocker_end (fractions of a carrying step, CarrySettings.toe_roll and
+    rocker_end): in the mid-stance kinds every push-off ends rolling off the toes' tip for
+    toe_roll and every heel landing rolls down for rocker_end, as the step's (0 and
+    HEEL_ROCKER_END: the schedules as written; the other kinds have neither)."""
+    if (toe_roll or rocker_end != HEEL_ROCKER_END) and kind not in ("start_mid", "stop_mid"):
+        raise ValueError(f"the toe roll and the heel's roll-down are built into the mid-stance transitions only, "
+                         f"not {kind!r}")
+    return _transition_problem(skel, numerics, kind, float(toe_roll), float(rocker_end))
 
 
 @lru_cache(maxsize=6)
-def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0) -> CompiledPhase:
+def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: float = 0.0,
+                        rocker_end: float = HEEL_ROCKER_END) -> CompiledPhase:
     """Compiled transition. Parameters: box_mass, ankle_y (unused), u0, du0 (start state in
     foot-space coordinates and their time derivatives), and for 'start' also u1, du1 (the
     carrying step's first state, placed as if the first step had no length: the solution
@@ -190,7 +195,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         ahead = ca.DM.zeros(14)
         ahead[[0, 6, 10]] = 1.0
         u1p = u1p + pb.extra[3] * L * ahead
-        left_, right_ = (in_fractions(rolled(leg, toe_roll), START_MID_INTERVALS)
+        left_, right_ = (in_fractions(rolled(leg, toe_roll, rocker_end), START_MID_INTERVALS)
                          for leg in (START_MID_LEFT, START_MID_RIGHT))
         (l_first, l_then), (r_first, r_then) = first_swing(left_), first_swing(right_)
         left = apply_schedule(pb, "l", l_first, u0p[10]) | apply_schedule(pb, "l", l_then, u1p[6] - L)
@@ -207,7 +212,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         k = first_step_index(pb)  # here the braking step
         pb.lbx[k], pb.ubx[k] = BRAKING_STEP_BOUNDS
         ahead = u0p[6] + pb.extra[3] * pb.param("step_length")  # where the left lands
-        left_, right_ = (in_fractions(rolled(leg, toe_roll), STOP_MID_INTERVALS)
+        left_, right_ = (in_fractions(rolled(leg, toe_roll, rocker_end), STOP_MID_INTERVALS)
                          for leg in (STOP_MID_LEFT, STOP_MID_RIGHT))
         left = apply_schedule(pb, "l", left_, ahead)
         r_first, r_then = first_swing(right_)
@@ -248,19 +253,25 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
     return pb.build()
 
 
-def rolled(leg, toe_roll: float) -> list[tuple[int, int, str]]:
-    """A schedule in knot intervals (START_MID_*, STOP_MID_*) whose every push-off (a pivot
-    on the ball followed by a swing) ends with toe_roll carrying steps (STEP_INTERVALS knot
-    intervals each) on the toes' tip, as the carrying step's (CarrySettings.toe_roll); the
-    same schedule for 0."""
-    n = round(toe_roll * STEP_INTERVALS)
-    if not n:
-        return list(leg)
+def rolled(leg, toe_roll: float, rocker_end: float = HEEL_ROCKER_END) -> list[tuple[int, int, str]]:
+    """A schedule in knot intervals (START_MID_*, STOP_MID_*, written for HEEL_ROCKER_END)
+    whose every push-off (a pivot on the ball followed by a swing) ends with toe_roll
+    carrying steps (STEP_INTERVALS knot intervals each) on the toes' tip and whose every heel
+    landing rolls down for rocker_end steps, the flat foot after it starting later, as the
+    carrying step's (CarrySettings.toe_roll, rocker_end); the same schedule for 0 and
+    HEEL_ROCKER_END."""
+    n, extra = round(toe_roll * STEP_INTERVALS), round((rocker_end - HEEL_ROCKER_END) * STEP_INTERVALS)
     out = []
     for k, (a, b, mode) in enumerate(leg):
-        pushes = mode == "pivot" and k + 1 < len(leg) and leg[k + 1][2] == "swing"
+        pushes = n and mode == "pivot" and k + 1 < len(leg) and leg[k + 1][2] == "swing"
         if pushes and b - n <= a:
             raise ValueError(f"a toe roll of {n} knot intervals leaves no pivot on the ball in ({a}, {b})")
+        if mode == "heel":
+            b += extra
+        elif k and leg[k - 1][2] == "heel":
+            a += extra
+        if a >= b:
+            raise ValueError(f"a roll-down of {rocker_end:g} steps leaves no flat foot after the heel at {a}")
         out += [(a, b - n, "pivot"), (b - n, b, "tip")] if pushes else [(a, b, mode)]
     return out
 

@@ -17,26 +17,9 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
 
 from __future__ import annotations
 
-from deliversim.cli_errors import UsageError
-from deliversim.tasks.carry import HEEL_ROCKER_END, HUMAN_FOOT, THESIS_FOOT, carry_numerics, human_numerics
+from deliversim.tasks.carry import DEFAULT_MODEL, HUMAN_FOOT, MODELS, model_fields
 
-MODELS = ("human", "thesis")
-DEFAULT_MODEL = "human"  # CarrySettings's and DeliverySettings's defaults
-
-
-def model_fields(model: str, given: dict | None = None) -> dict:
-    """The fields walking model `model` sets (CarrySettings's and DeliverySettings's names),
-    with `given` over them. A flat landing given under the human model also takes the
-    thesis's join and roll-down (the flat landing inside a mid-stance step is not built),
-    the rest of the model staying."""
-    if model not in MODELS:
-        raise UsageError(f"model = {model!r} is not one of {', '.join(MODELS)}")
-    given = dict(given or {})
-    out = (THESIS_FOOT | {"numerics": carry_numerics()}) if model == "thesis" else (
-        HUMAN_FOOT | {"numerics": human_numerics()})
-    if given.get("landing") == "flat":
-        out |= {"join": "heel_strike", "rocker_end": HEEL_ROCKER_END}
-    return out | given
+__all__ = ["DEFAULT_MODEL", "HUMAN_FOOT", "MODELS", "model_fields", "seed_tag"]
 
 
 def seed_tag(settings) -> str:
