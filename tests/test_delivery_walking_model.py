@@ -246,3 +246,19 @@ def test_the_report_shares_are_the_muscles_and_the_spine_headline_is_the_lift_s(
                for p in ("transition_1", "carry", "transition_2")) < 0.9
     spine = {p: v["spine"]["peak_abs_Nm"] for p, v in e["phases"].items()}
     assert e["headline"]["spine_peak_Nm"] == pytest.approx(max(spine["lift"], spine["unload"]), rel=0.05)
+
+
+def test_the_human_stop_starts_between_the_seeds_from_the_nearest_one(skeleton):
+    """seeds.NEAREST_ONLY: at 110 N, 1.2 m/s (between the 100 and 120 N seeds) the human
+    model's stop starts from the nearest stored stop, not a blend (111 iterations from the
+    blend against 23), and converges."""
+    from deliversim.tasks import deliver_mid, seeds
+    from deliversim.tasks.carry_midstance import solve_step
+
+    s = DeliverySettings(weight=110.0, speed=1.2)
+    params = deliver_mid.stop_mid_params(solve_step(skeleton, s.carry()), s.weight / skeleton.gravity)
+    kind = "transition_stop_mid_human"
+    assert kind in seeds.NEAREST_ONLY
+    r = seeds.solve_from_seed_or_guess(kind, transition_of(skeleton, s, "stop_mid"), params, lambda: None)
+    assert r.success and r.start.startswith(f"seed {kind}__") and "blend" not in r.start, r.start
+    assert r.iterations < 60, r.iterations

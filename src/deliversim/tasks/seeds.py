@@ -31,6 +31,10 @@ PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s,
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"
 BLEND_SEEDS = 6  # a blended start combines at most this many nearest seeds
+# Kinds that start from the nearest seed, not a blend: the human model's mid-stance stop took
+# 35-111 iterations from the blends at five off-grid inputs and 15-39 from the nearest seed,
+# to the same optimum (docs/findings/seeds.md, "The human model's stop").
+NEAREST_ONLY = ("transition_stop_mid_human",)
 HOMOTOPY_STEPS = 4  # warm-started solves from a seed's parameters to the requested ones
 FEASIBLE = 1e-6  # a failed solve this close to feasible is restarted once from where it stopped
 
@@ -171,7 +175,7 @@ def solve_from_seed_or_guess(
         start = f"{r.start} (after a failed blend)" if blend_failed else r.start
         return replace(r, iterations=spent[0], wall_time=spent[1], start=start)
 
-    mixed = blend(phase, pb, params, exclude) if seed is not None else None
+    mixed = blend(phase, pb, params, exclude) if seed is not None and phase not in NEAREST_ONLY else None
     if mixed is not None:
         mixed = replace(mixed, x=similar_start(pb, mixed.x))
         r = attempt(params, mixed.x, (mixed.lam_x, mixed.lam_g), f"blend of seeds {mixed.name}{similar}")
