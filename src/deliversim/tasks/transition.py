@@ -102,11 +102,10 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
     """The transition's numerics from the walking phases' (`walking`, the carrying step's;
     None: carry_numerics()): their model options and objective terms but the force and
-    torque rates, which stay carry_numerics()'s (FORCE_RATE, TORQUE_RATE: with the human
-    step's 1e-4 the start's vertical force peaked at 1.77 weights and a hip reached its
-    strength; docs/findings/carrying.md, "The human model in the delivery"), on the
-    transition's own grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES samples, the same force
-    regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
+    torque rates, which stay carry_numerics()'s (lighter ones gave the transitions force
+    peaks: docs/findings/carrying.md, "The human model in the delivery"), on the
+    transition's own grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES
+    samples, the same force regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
     control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
     on two the root residual between samples reached 29 % of the weight and the left hip
     126 % of its strength: docs/findings/smooth_walking.md)."""

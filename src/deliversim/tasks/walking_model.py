@@ -6,13 +6,15 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
 - 'thesis': the thesis's formulation (chapters 5 and 6): flat landings joined at heel
   strike, the trailing foot pivoting on its ball to toe-off, the torque-squared effort,
   rigid feet, no passive structures; reproduces the thesis's figures.
-- 'human' (the default): extended where human physiology differs (docs/findings/carrying.md): the heel
-  lands and rolls down over 0.3 of a step (Perry & Burnfield 2010's heel rocker), the steps
-  join at mid-stance (C2 joins), the push-off rolls off the toes' tip over 0.1 of a step
-  (forefoot rocker), the pelvis within 5 deg of level, passive joint moments (Riener &
-  Edrich 1999) and an elastic Achilles tendon (600 N m/rad; Shamaei et al. 2013) left out
-  of the effort, the joint accelerations' term of Falisse et al. 2019, and force and torque
-  rates of 1e-4 in the step (the transitions keep theirs: transition.transition_numerics).
+- 'human' (the default): extended where human physiology differs (docs/findings/carrying.md):
+  the heel lands and rolls down over 0.3 of a step (Perry & Burnfield 2010's heel rocker),
+  the steps join at mid-stance (C2 joins), the push-off rolls off the toes' tip over 0.1 of a
+  step (forefoot rocker), the pelvis within 5 deg of level and its pitch acceleration
+  weighed at 0.1, passive joint moments (Riener & Edrich 1999) and an elastic Achilles
+  tendon (600 N m/rad; Shamaei et al. 2013) left out of the effort, the joint accelerations'
+  term of Falisse et al. 2019, and force and torque rates of 1e-4 in the step (the
+  transitions keep theirs: transition.transition_numerics). Its values: carry.HUMAN_FOOT,
+  carry.human_numerics.
 """
 
 from __future__ import annotations
