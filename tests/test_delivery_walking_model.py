@@ -262,3 +262,27 @@ def test_the_human_stop_starts_between_the_seeds_from_the_nearest_one(skeleton):
     r = seeds.solve_from_seed_or_guess(kind, transition_of(skeleton, s, "stop_mid"), params, lambda: None)
     assert r.success and r.start.startswith(f"seed {kind}__") and "blend" not in r.start, r.start
     assert r.iterations < 60, r.iterations
+
+
+def test_the_human_start_blends_the_seeds_of_its_inputs(skeleton):
+    """seeds.KIND_SCALES: at 120 N, 1.35 m/s the human start's blend mixes seeds of its box
+    weight and speed (weights' mean within 2 N and 0.02 m/s; the unscaled end-state
+    accelerations gave 0.67 of the 80 N seed, a mean of 92 N), and the start converges from it."""
+    from deliversim.tasks import deliver_mid, seeds
+    from deliversim.tasks.carry_midstance import solve_step
+    from deliversim.tasks.deliver import _carry_frame_shift, start_params
+    from deliversim.tasks.lift import solve_lift
+
+    s = DeliverySettings(weight=120.0, speed=1.35)
+    mid = solve_step(skeleton, s.carry())
+    lift = solve_lift(skeleton, s.lift(), phase="lift", still_end=True)
+    params = deliver_mid.start_mid_params(start_params(skeleton, replace(s, join="heel_strike"), lift, mid), mid,
+                                          _carry_frame_shift(skeleton, mid, 0.0))
+    kind, pb = "transition_start_mid_human", transition_of(skeleton, s, "start_mid")
+    mixed = seeds.blend(kind, pb, params)
+    parts = [(float(w), name.split("__")[1]) for w, name in (t.split(" ") for t in mixed.name.split(" + "))]
+    weight = sum(w * float(case.split("N_")[0]) for w, case in parts)
+    speed = sum(w * float(case.split("N_")[1]) for w, case in parts)
+    assert weight == pytest.approx(120.0, abs=2.0) and speed == pytest.approx(1.35, abs=0.02), mixed.name
+    r = pb.solve(params, mixed.x, lam=(mixed.lam_x, mixed.lam_g), start="blend", seeded=True)
+    assert r.success and r.max_violation < 1e-6, r.status

@@ -28,6 +28,12 @@ from deliversim.tasks.problem import CompiledPhase, SolveResult, Start
 
 SEED_DIR = Path(str(files("deliversim.tasks") / "data" / "seeds"))
 PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s, m
+# Kinds whose boundary states' time derivatives count less in the distance: the human start's
+# end-state velocities (m/s, rad/s) and accelerations (rad/s^2) reach 50 and swamped the
+# positions', so that a 120 N start blended 0.67 of the 80 N seed; scaled so, it took 89
+# iterations at the bench's five off-grid inputs against 154 (docs/findings/seeds.md,
+# "Blending the human start").
+KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0}}
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"
 BLEND_SEEDS = 6  # a blended start combines at most this many nearest seeds
@@ -64,8 +70,10 @@ def library(phase: str, directory: Path = SEED_DIR) -> list[Seed]:
     return [_load(p) for p in sorted(directory.glob(f"{phase}__*.npz"))]
 
 
-def _scales(pb: CompiledPhase) -> np.ndarray:
-    return np.concatenate([np.full(pb.param_sizes[n], PARAM_SCALES.get(n, 1.0)) for n in pb.param_names])
+def _scales(pb: CompiledPhase, phase: str = "") -> np.ndarray:
+    """(n_params,) the units each packed parameter counts in the seeds' distance."""
+    scales = PARAM_SCALES | KIND_SCALES.get(phase, {})
+    return np.concatenate([np.full(pb.param_sizes[n], scales.get(n, 1.0)) for n in pb.param_names])
 
 
 def nearest(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] = ()) -> Seed | None:
@@ -78,7 +86,7 @@ def _candidates(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str,
     """Seeds of this phase and structure, nearest first ([] with the library switched off)."""
     if not seeds_enabled():
         return []
-    p, sc = pb.pack_params(params), _scales(pb)
+    p, sc = pb.pack_params(params), _scales(pb, phase)
     key = pb.structure_key
     found = [s for s in library(phase) if s.key == key and s.name not in exclude and s.params.shape == p.shape]
     return sorted(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)))
@@ -123,7 +131,7 @@ def blend(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] 
     near = _candidates(phase, pb, params, exclude)[:BLEND_SEEDS]
     if len(near) < 2:
         return None
-    p, sc = pb.pack_params(params), _scales(pb)
+    p, sc = pb.pack_params(params), _scales(pb, phase)
     D = np.stack([(s.params - p) / sc for s in near], axis=1)  # (n_params, k)
     if not np.any(D[:, 0]):  # the nearest seed is these very inputs: it takes all the weight
         return None
