@@ -12,7 +12,7 @@ import pytest
 
 from deliversim import cli
 from deliversim.cli_errors import UsageError
-from deliversim.tasks.carry import carry_numerics
+from deliversim.tasks.carry import carry_numerics, human_numerics
 from deliversim.tasks.deliver import DeliverySettings, transition_of
 from deliversim.tasks.transition import (
     START_MID_INTERVALS,
@@ -80,6 +80,10 @@ def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
         assert num.passive_moments and num.ankle_tendon == 600.0
         assert (num.force_rate, num.torque_rate) == (base.force_rate, base.torque_rate)  # the transitions' own
         assert num.joint_acceleration == 0.01 and num.max_iter == base.max_iter
+        # The human model's: the torque rate the transitions', its force rates in proportion.
+        human = transition_numerics(kind, human_numerics())
+        assert human.torque_rate == base.torque_rate
+        assert (human.force_rate, human.foot_force_rate) == pytest.approx((1e-4, 2e-3), rel=1e-12)
 
 
 def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):

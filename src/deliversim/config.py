@@ -38,6 +38,7 @@ NUMERICS_RANGES = {
     "constr_viol_tol": (1e-14, 1.0),
     "force_regularisation": (0.0, 1.0),
     "force_rate": (0.0, 1.0),
+    "foot_force_rate": (0.0, 1.0),
     "torque_rate": (0.0, 1.0),
     "pelvis_acceleration": (0.0, 10.0),
     "joint_acceleration": (0.0, 10.0),

@@ -106,8 +106,8 @@ def default_step_length(speed: float, leg_length: float = THESIS_LEG_LENGTH) -> 
 
 
 # Numerics fields that change the objective only (not the problem's variables).
-OBJECTIVE_TERMS = ("force_regularisation", "force_rate", "torque_rate", "passive_moments", "ankle_tendon",
-                   "force_velocity", "pelvis_acceleration")
+OBJECTIVE_TERMS = ("force_regularisation", "force_rate", "foot_force_rate", "torque_rate", "passive_moments",
+                   "ankle_tendon", "force_velocity", "pelvis_acceleration")
 
 
 def carry_numerics() -> Numerics:
@@ -132,7 +132,12 @@ def carry_numerics() -> Numerics:
     )
 
 
-HUMAN_RATES = 1e-4  # the human model's force- and torque-rate weights in the step (FORCE_RATE: 1e-3)
+HUMAN_RATES = 1e-4  # the human model's torque-rate weight in the step (TORQUE_RATE: 1e-3)
+# Its force rates: each foot's resultant at 2e-4, each contact point's at a tenth of
+# HUMAN_RATES (both at 1e-4 on the points before: the transitions' feet peaked at 1.45-1.60
+# weights; docs/findings/carrying.md, "The feet's force rate").
+HUMAN_FOOT_FORCE_RATE = 2e-4
+HUMAN_POINT_FORCE_RATE = 1e-5
 HUMAN_JOINT_ACCELERATION = 0.01  # its Numerics.joint_acceleration
 HUMAN_ANKLE_TENDON = 600.0  # N m/rad, its Numerics.ankle_tendon
 # Its Numerics.pelvis_acceleration: the start turns the pelvis from the lift's 30 deg of tilt
@@ -147,8 +152,10 @@ THESIS_FOOT = {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCK
 
 def human_numerics() -> Numerics:
     """The human model's walking numerics: carry_numerics() with the objective's terms of
-    tasks.walking_model (rates 1e-4, passive moments, the tendon, joint accelerations)."""
-    return replace(carry_numerics(), force_rate=HUMAN_RATES, torque_rate=HUMAN_RATES, passive_moments=True,
+    tasks.walking_model (the feet's force rate 2e-4, the points' 1e-5, the torque rate 1e-4,
+    passive moments, the tendon, joint accelerations)."""
+    return replace(carry_numerics(), force_rate=HUMAN_POINT_FORCE_RATE, foot_force_rate=HUMAN_FOOT_FORCE_RATE,
+                   torque_rate=HUMAN_RATES, passive_moments=True,
                    joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON,
                    pelvis_acceleration=HUMAN_PELVIS_ACCELERATION)
 

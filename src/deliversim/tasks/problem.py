@@ -442,6 +442,10 @@ class PhaseProblem:
         self.force_rate = self.rate_integral(self.F_scaled)
         self.torque_rate = self.rate_integral(self.tau_active[:, act] / rng_S)
         self.add_objective(self.num.force_rate * self.force_rate + self.num.torque_rate * self.torque_rate)
+        if self.num.foot_force_rate:
+            F = self.F_scaled  # (S, 12): heel, ball, toe (y, z) of the right foot, then the left's
+            feet = ca.horzcat(*(F[:, f + c] + F[:, f + c + 2] + F[:, f + c + 4] for f in (0, 6) for c in (0, 1)))
+            self.add_objective(self.num.foot_force_rate * self.rate_integral(feet))
         if self.num.pelvis_acceleration:
             pelvis = self.qdd[:, DOF_NAMES.index("global_rot")] / PELVIS_ACCELERATION_SCALE
             self.add_objective(self.num.pelvis_acceleration * self.trapezoid(pelvis**2))

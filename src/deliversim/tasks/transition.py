@@ -101,10 +101,11 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 
 def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
     """The transition's numerics from the walking phases' (`walking`, the carrying step's;
-    None: carry_numerics()): their model options and objective terms but the force and
-    torque rates, which stay carry_numerics()'s (lighter ones gave the transitions force
-    peaks: docs/findings/carrying.md, "The human model in the delivery"), on the
-    transition's own grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES
+    None: carry_numerics()): their model options and objective terms but the rates: the
+    torque rate carry_numerics()'s and the force rates (the points' and the feet's) the
+    walking's times the same factor (lighter ones gave the transitions force peaks:
+    docs/findings/carrying.md, "The human model in the delivery"), on the transition's
+    own grid. 'stop': as for carrying (13 control points, CARRY_SAMPLES
     samples, the same force regularisation and rate penalties); 'start' (two steps): twice the knot intervals (23
     control points, START_SAMPLES samples: four per knot interval, as in the carrying step;
     on two the root residual between samples reached 29 % of the weight and the left hip
@@ -113,8 +114,11 @@ def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
     # iterations, 4.2 s, against 38 and 12.0 s (docs/findings/performance.md).
     base = carry_numerics()
     if walking is not None:
-        base = replace(walking, n_ctrl=base.n_ctrl, n_samples=base.n_samples, force_rate=base.force_rate,
-                       torque_rate=base.torque_rate)
+        # The torque rate carry_numerics()'s, the force rates the walking's in the same
+        # proportion to it (the human step's 1e-4 / 2e-4 / 1e-5: 1e-3 / 2e-3 / 1e-4 here).
+        k = base.torque_rate / walking.torque_rate if walking.torque_rate else 1.0
+        base = replace(walking, n_ctrl=base.n_ctrl, n_samples=base.n_samples, force_rate=k * walking.force_rate,
+                       foot_force_rate=k * walking.foot_force_rate, torque_rate=base.torque_rate)
     num = replace(base, max_iter=1500, seeded_mumps_pivot_order=AMD)
     if kind in ("start_mid", "stop_mid"):
         n_int = START_MID_INTERVALS if kind == "start_mid" else STOP_MID_INTERVALS
