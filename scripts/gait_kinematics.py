@@ -2,19 +2,21 @@
 
     .venv/bin/python scripts/gait_kinematics.py [--model thesis|human] [--delivery] [--discomfort C_J]
         [--landing flat|heel] [--join heel_strike|mid_stance]
-        [--rocker-end S] [--rates W] [--passive] [--force-velocity] [--acceleration W] [--tendon K] [--biarticular]
-        [--toe-roll S] [--pelvis-tilt DEG]
+        [--rocker-end S] [--rates W] [--foot-rate W] [--passive] [--force-velocity] [--acceleration W]
+        [--tendon K] [--biarticular] [--toe-roll S] [--pelvis-tilt DEG]
 
 --model picks the walking model (tasks.walking_model: the thesis's, the default, or the
-human one); the last nine override its values: the heel roll-down's end (CarrySettings.rocker_end), the
-force- and torque-rate weights (Numerics.force_rate, torque_rate), the passive joint
+human one); the last ten override its values: the heel roll-down's end (CarrySettings.rocker_end), the
+force- and torque-rate weights (Numerics.force_rate, torque_rate), the feet's resultant
+force-rate weight (Numerics.foot_force_rate), the passive joint
 moments (Numerics.passive_moments), the force-velocity strength (Numerics.force_velocity),
 the joint accelerations' weight (Numerics.joint_acceleration), the Achilles tendons'
 stiffness (Numerics.ankle_tendon, N m/rad), the two-joint muscles (Numerics.biarticular),
 the push-off's roll off the toes' tip (CarrySettings.toe_roll) and the pelvis's bound
 (CarrySettings.pelvis_tilt, deg); the most human step found is `--model human` (`--landing
-heel --join mid_stance --rocker-end 0.3 --rates 1e-4 --passive --acceleration 0.01 --tendon 600
---toe-roll 0.1 --pelvis-tilt 5`: docs/findings/carrying.md, "Rolling off the toes").
+heel --join mid_stance --rocker-end 0.3 --passive --acceleration 0.01 --tendon 600 --toe-roll 0.1
+--pelvis-tilt 5`, the torque rate 1e-4, the points' force rate 1e-5, the feet's 2e-4:
+docs/findings/carrying.md, "The feet's force rate").
 --delivery solves each case's whole delivery and prints, besides the step's row, each
 walking phase's figures (deliversim.tasks.gait_measures.walking_table: the joint speed
 peaks, the knees' peak flexion, the vertical GRF's peak and the most extrema of a stance).
@@ -67,6 +69,8 @@ def main() -> None:
     ap.add_argument("--join", choices=JOINS, default=None, help="steps joined at heel strike or mid-stance")
     ap.add_argument("--rocker-end", type=float, default=None, help="with --landing heel: foot flat by S")
     ap.add_argument("--rates", type=float, default=None, metavar="W", help="force- and torque-rate weights")
+    ap.add_argument("--foot-rate", type=float, default=None, metavar="W",
+                    help="the feet's resultant force-rate weight")
     ap.add_argument("--passive", action="store_true", default=None, help="passive joint moments (Riener & Edrich 1999)")
     ap.add_argument("--force-velocity", action="store_true", default=None,
                     help="the effort against the force-velocity strength")
@@ -77,7 +81,7 @@ def main() -> None:
     ap.add_argument("--pelvis-tilt", type=float, default=None, metavar="DEG", help="the pelvis pitch's bound (deg)")
     args = ap.parse_args()
     model = model_fields(args.model)
-    terms = {"passive_moments": args.passive, "force_velocity": args.force_velocity,
+    terms = {"foot_force_rate": args.foot_rate, "passive_moments": args.passive, "force_velocity": args.force_velocity,
              "joint_acceleration": args.acceleration, "ankle_tendon": args.tendon, "biarticular": args.biarticular}
     if args.rates is not None:
         terms |= {"force_rate": args.rates, "torque_rate": args.rates}

@@ -12,9 +12,10 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
   step (forefoot rocker), the pelvis within 5 deg of level and its pitch acceleration
   weighed at 0.1, passive joint moments (Riener & Edrich 1999) and an elastic Achilles
   tendon (600 N m/rad; Shamaei et al. 2013) left out of the effort, the joint accelerations'
-  term of Falisse et al. 2019, and force and torque rates of 1e-4 in the step (the
-  transitions keep theirs: transition.transition_numerics). Its values: carry.HUMAN_FOOT,
-  carry.human_numerics.
+  term of Falisse et al. 2019, and in the step a torque rate of 1e-4 and a force rate on each
+  foot's resultant (2e-4; Rebula & Kuo 2015's leg force), the contact points' own at 1e-5
+  (the transitions ten times these: transition.transition_numerics). Its values:
+  carry.HUMAN_FOOT, carry.human_numerics.
 """
 
 from __future__ import annotations
