@@ -198,6 +198,53 @@ def test_the_human_delivery_converges_from_its_own_seeds_and_joins_c2(human_deli
     assert not any(p.startswith(("transition", "carry")) for p in head["at_limit"]), head["at_limit"]
 
 
+def test_the_human_delivery_walks_on_double_humped_forces_within_1_4_weights(human_delivery):
+    """Item 4's forces at the thesis defaults (the feet's force rate, Numerics.foot_force_rate):
+    every stance of the start, the steps and the stop, on the 200 Hz output, peaks within
+    1.4 body-plus-box weights with three extrema (1.46 in the start with the contact points'
+    rates alone); the stance feet carry the body between the peaks (trough >= 0.6)."""
+    from deliversim.tasks.gait_measures import feet_loads_bw, stances, walking_table
+
+    table = walking_table(human_delivery.dense_motion())
+    for phase in ("transition_1", "carry", "transition_2"):
+        assert table[phase]["GRF peak"] <= 1.4 and table[phase]["GRF extrema"] <= 3, (phase, table[phase])
+    m = human_delivery.dense_motion()
+    fz = feet_loads_bw(m)
+    walking = np.isin(np.asarray(m.phase), ["transition_1", "carry", "transition_2"])
+    for j, side in enumerate("rl"):
+        for a, b in stances(m, side):
+            if a > 0 and b < len(m.time) and walking[a:b].all():
+                mid = fz[a + (b - a) // 3: b - (b - a) // 3, j]  # the middle third of a single stance
+                assert mid.min() >= 0.6, (side, a, b, mid.min())
+
+
+def test_the_feet_force_rate_charges_each_foot_s_resultant(skeleton):
+    """Numerics.foot_force_rate adds w * sum over sample intervals of |F_foot(k+1) -
+    F_foot(k)|^2 / dt to the objective, F_foot each foot's (fore-aft, vertical) sum of its
+    heel, ball and toe forces in body-plus-box weights (the points' own rate unchanged)."""
+    import casadi as ca
+
+    from deliversim.tasks.carry_midstance import mid_stance_problem, solve_step
+
+    s = DeliverySettings.for_model("human")
+    c = s.carry()
+    step = solve_step(skeleton, c)
+    x, p = step.extra["x"], step.problem.pack_params(step.params)
+    tilt = np.radians(c.pelvis_tilt)
+    w = c.numerics.foot_force_rate
+    assert w == pytest.approx(2e-4)
+    f = [ca.Function("f", [pb.nlp["x"], pb.nlp["p"]], [pb.nlp["f"]])
+         for pb in (mid_stance_problem(skeleton, c.numerics, c.rocker_end, c.toe_roll, tilt),
+                    mid_stance_problem(skeleton, replace(c.numerics, foot_force_rate=0.0), c.rocker_end, c.toe_roll,
+                                       tilt))]
+    F = np.asarray(step.problem.layout.unpack(x)["F"])  # (S, 12) weights: heel, ball, toe (y, z), right then left
+    feet = np.column_stack([F[:, [f0 + c, f0 + c + 2, f0 + c + 4]].sum(1) for f0 in (0, 6) for c in (0, 1)])
+    dt = step.result.duration / (len(F) - 1)
+    expected = w * float((np.diff(feet, axis=0) ** 2).sum()) / dt
+    got = float(f[0](x, p)) - float(f[1](x, p))
+    assert expected > 0 and got == pytest.approx(expected, rel=1e-9)
+
+
 @pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 2), ("transition_1", "r", 1),
                                                         ("transition_2", "r", 1)])
 def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
