@@ -337,3 +337,16 @@ def test_the_human_start_blends_the_seeds_of_its_inputs(skeleton):
     assert weight == pytest.approx(120.0, abs=2.0) and speed == pytest.approx(1.35, abs=0.02), mixed.name
     r = pb.solve(params, mixed.x, lam=(mixed.lam_x, mixed.lam_g), start="blend", seeded=True)
     assert r.success and r.max_violation < 1e-6, r.status
+
+
+def test_a_fallen_replay_s_trace_ends_at_its_fall(human_delivery):
+    """The forward replay of the default delivery falls in the start (the known limit of the
+    README); the trace that the Rerun recording plots ends where it fell (what the fallen
+    body does after it says nothing about the prediction)."""
+    from deliversim.validate.report import run_validation
+
+    m = human_delivery.dense_motion()
+    _, fw, _ = run_validation(m)
+    assert fw.fall_time is not None and fw.time[-1] > fw.fall_time
+    trace = fw.as_trace()
+    assert trace["time"][-1] < fw.fall_time and len(trace["time"]) == len(trace["qpos"]) == len(trace["grf"]["r"])

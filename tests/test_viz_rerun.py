@@ -137,6 +137,30 @@ def test_blueprint_has_side_view_and_time_series(rrd):
     assert any("Knee torque" in n for n in names) and any("Vertical GRF" in n for n in names)
 
 
+def test_plots_open_on_the_prediction_s_range_not_a_fallen_replay_s(motion, trace, tmp_path):
+    """The torque and GRF plots' Y axes (ScalarAxis, read back) span the prediction's values
+    plus Y_MARGIN, whatever the replay did: a replay whose feet hit the floor with 10^4 N
+    (as a fallen forward replay's do) leaves them as they were; the viewer zooms out to it."""
+    from deliversim.viz.rerun_log import Y_MARGIN
+
+    fallen = {k: ({s: a.copy() for s, a in v.items()} if isinstance(v, dict) else v.copy()) for k, v in trace.items()}
+    fallen["grf"]["r"][-3:, 1] = 4e4
+    fallen["tau"][-3:, DOF_NAMES.index("knee_r")] = 1e5
+    ranges = []
+    reader = RrdReader(log_rerun(tmp_path / "fallen.rrd", motion, fallen))
+    (bp,) = reader.blueprints()
+    for ch in reader.store(store=bp).stream():
+        rb = ch.to_record_batch()
+        if "ScalarAxis:range" in rb.schema.names:
+            ranges += [x[0] for x in rb.column("ScalarAxis:range").to_pylist() if x]
+    assert len(ranges) == 8  # six torque plots, two GRF plots
+    fz = np.concatenate([motion.grf()[s][:, 1] for s in "rl"])
+    lo, hi = fz.min(), fz.max()
+    pad = Y_MARGIN * (hi - lo)
+    assert any(np.allclose(r, [lo - pad, hi + pad]) for r in ranges), ranges
+    assert max(r[1] for r in ranges) < 4e4
+
+
 def _eye(path) -> dict[str, np.ndarray]:
     """The side view's EyeControls3D fields, read back from the recording's blueprint."""
     reader = RrdReader(path)

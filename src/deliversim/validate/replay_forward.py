@@ -92,13 +92,18 @@ class ForwardReplay:
         return self.fall_time is None
 
     def as_trace(self) -> dict:
-        """The replay as the plain-dict trace of ``deliversim.viz.trace`` (for Rerun, figures)."""
+        """The replay as the plain-dict trace of ``deliversim.viz.trace`` (for Rerun, figures),
+        up to its fall (fall_time) if it fell: the fallen body's contact forces and feedback
+        torques (up to 10^4 N and 10^5 N m in its last steps) say nothing about the prediction
+        and would set the recording's plot scales."""
         n = len(self.time)
+        if self.fall_time is not None:
+            n = max(2, int(np.searchsorted(self.time, self.fall_time, side="left")))
         tau = np.zeros((n, 14))
-        tau[:, 3:] = self.tau
-        return {"time": self.time, "qpos": self.q, "tau": tau,
-                "grf": {"r": self.grf[:, 0], "l": self.grf[:, 1]},
-                "cop": {"r": self.cop[:, 0], "l": self.cop[:, 1]}}
+        tau[:, 3:] = self.tau[:n]
+        return {"time": self.time[:n], "qpos": self.q[:n], "tau": tau,
+                "grf": {"r": self.grf[:n, 0], "l": self.grf[:n, 1]},
+                "cop": {"r": self.cop[:n, 0], "l": self.cop[:n, 1]}}
 
 
 def twin_for_replay(motion: Motion, timestep: float | None = None) -> tuple[mujoco.MjModel, TwinIds]:

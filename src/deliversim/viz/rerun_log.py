@@ -49,6 +49,7 @@ from deliversim.viz.trace import box_mass_at, check_trace
 
 APP_ID = "deliversim"
 SOURCES = ("prediction", "mujoco")
+Y_MARGIN = 0.15  # the torque and GRF plots open on the prediction's range and this much of it more
 GRF_KEYS = tuple(f"{s}_{a}" for s in SIDES for a in ("y", "z"))
 UPPER = ("spine", "shoulder", "elbow")
 _SERIES_COLOR = {"spine": (0.25, 0.25, 0.25), "shoulder": (1.0, 0.5, 0.05), "elbow": (0.58, 0.4, 0.74),
@@ -148,9 +149,18 @@ def log_series(rec: rr.RecordingStream, time: np.ndarray, q: np.ndarray, tau: np
         rec.send_columns(path, idx, rr.Scalars.columns(scalars=np.asarray(v, dtype=float)))
 
 
-def _plot(name: str, paths: list[str], unit: str, legend: bool = False) -> rrb.TimeSeriesView:
-    """A plot of the given series; without legend (it hides the curves) the name says the colours."""
-    return rrb.TimeSeriesView(name=f"{name} ({unit})", origin="plots", contents=paths,
+def _plot(name: str, paths: list[str], unit: str, legend: bool = False,
+          values: np.ndarray | None = None) -> rrb.TimeSeriesView:
+    """A plot of the given series; without legend (it hides the curves) the name says the
+    colours. values (any shape): the prediction's, whose range (Y_MARGIN more on each side)
+    the plot opens on, so that a fallen replay's impacts (10^4 N) do not flatten it; the
+    viewer zooms out to them."""
+    axis = None
+    if values is not None:
+        lo, hi = float(np.min(values)), float(np.max(values))
+        pad = Y_MARGIN * (hi - lo) if hi > lo else 1.0
+        axis = rrb.ScalarAxis(range=(lo - pad, hi + pad), zoom_lock=False)
+    return rrb.TimeSeriesView(name=f"{name} ({unit})", origin="plots", contents=paths, axis_y=axis,
                               plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend))
 
 
@@ -186,18 +196,26 @@ def blueprint(prediction: Motion, with_mujoco: bool) -> rrb.Blueprint:
     side = rrb.Spatial3DView(name=title, origin="world", eye_controls=eye, background=[255, 255, 255],
                              line_grid=rrb.LineGrid3D(visible=True, spacing=0.25, color=[200, 200, 200, 255]))
 
-    def tau(*dofs):
-        return [f"plots/tau/{d}/**" for d in dofs]
+    def tau(name, *dofs):
+        cols = [DOF_NAMES.index(d) for d in dofs]
+        return _plot(name, [f"plots/tau/{d}/**" for d in dofs], "N m", values=prediction.tau[:, cols])
+
+    grf = prediction.grf()
+
+    def force(name, axis):
+        k = "yz".index(axis)
+        return _plot(name, [f"plots/grf/r_{axis}/**", f"plots/grf/l_{axis}/**"], "N",
+                     values=np.stack([grf["r"][:, k], grf["l"][:, k]]))
 
     plots = rrb.Grid(
-        _plot("Spine torque", tau("spine"), "N m"),
-        _plot("Shoulder (orange), elbow (purple)", tau("shoulder", "elbow"), "N m"),
-        _plot("Hip torque", tau("hip_r", "hip_l"), "N m"),
-        _plot("Knee torque", tau("knee_r", "knee_l"), "N m"),
-        _plot("Ankle torque", tau("ankle_r", "ankle_l"), "N m"),
-        _plot("MTP torque", tau("mtp_r", "mtp_l"), "N m"),
-        _plot("Vertical GRF", ["plots/grf/r_z/**", "plots/grf/l_z/**"], "N"),
-        _plot("Fore-aft GRF", ["plots/grf/r_y/**", "plots/grf/l_y/**"], "N"),
+        tau("Spine torque", "spine"),
+        tau("Shoulder (orange), elbow (purple)", "shoulder", "elbow"),
+        tau("Hip torque", "hip_r", "hip_l"),
+        tau("Knee torque", "knee_r", "knee_l"),
+        tau("Ankle torque", "ankle_r", "ankle_l"),
+        tau("MTP torque", "mtp_r", "mtp_l"),
+        force("Vertical GRF", "z"),
+        force("Fore-aft GRF", "y"),
         grid_columns=2,
     )
     below = rrb.Tabs(
