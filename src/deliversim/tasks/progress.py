@@ -42,16 +42,22 @@ class IterationPrinter(ca.Callback):
         label = _state["label"]
         if label is not None:
             shared = _state["shared"]
+            f = f", objective {float(arg[1]):.5g}" if _state["objective"] else ""
             if shared is None:
                 _state["iter"] += 1
-            else:  # phases solving in two processes count together (shared_count)
+                _write(label, f)
+            else:  # phases solving in two processes count together (shared_count); the
+                # write under the lock too, or the other process's next count can come first
                 with shared.get_lock():
                     shared.value += 1
                     _state["iter"] = shared.value
-            f = f", objective {float(arg[1]):.5g}" if _state["objective"] else ""
-            sys.stderr.write(f"\r  solving {label}: iteration {_state['iter']:3d}{f}   ")
-            sys.stderr.flush()
+                    _write(label, f)
         return [0]
+
+
+def _write(label: str, objective: str) -> None:
+    sys.stderr.write(f"\r  solving {label}: iteration {_state['iter']:3d}{objective}   ")
+    sys.stderr.flush()
 
 
 def phase(name: str, objective: bool = True) -> None:
