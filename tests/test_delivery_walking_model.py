@@ -350,3 +350,25 @@ def test_a_fallen_replay_s_trace_ends_at_its_fall(human_delivery):
     assert fw.fall_time is not None and fw.time[-1] > fw.fall_time
     trace = fw.as_trace()
     assert trace["time"][-1] < fw.fall_time and len(trace["time"]) == len(trace["qpos"]) == len(trace["grf"]["r"])
+
+
+def test_a_fallen_replay_s_video_plays_the_whole_prediction(human_delivery, skeleton, tmp_path):
+    """With the forward simulation fallen (the default delivery's, in the start) the video
+    plays the prediction in the MuJoCo twin over the whole motion, read back from the mp4,
+    and summary.json says what it shows and where the simulation fell."""
+    import json
+
+    import imageio_ffmpeg
+    import mediapy
+
+    from deliversim.jobs import summary, write_run
+
+    m = human_delivery.dense_motion()
+    info = summary(skeleton, "deliver", DeliverySettings.for_model("human").as_dict(), m, human_delivery.summary())
+    out = write_run(tmp_path / "run", m, info, video=str(tmp_path / "v.mp4"))
+    shows = json.loads((out / "summary.json").read_text())["video"]
+    assert shows.startswith("the prediction played in the MuJoCo twin (the forward simulation fell at"), shows
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    frames = mediapy.read_video(tmp_path / "v.mp4")
+    assert len(frames) >= int((m.time[-1] - m.time[0]) * frames.metadata.fps)
+    assert frames[-1].std() > 5.0  # the last frame shows a scene, the body standing after the unload

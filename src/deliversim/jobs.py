@@ -125,13 +125,19 @@ def write_run(
 
             tmp_mp4 = tmp / ".video.mp4"
             fwd = report["overall"]["forward"]
-            # The MuJoCo forward simulation, the prediction as a translucent ghost.
-            idx = np.clip(np.searchsorted(motion.time, fw.time + 1e-9, side="right") - 1, 0, len(motion.time) - 1)
-            render_video(tmp_mp4, fw.q, fw.time, motion.box_mass[idx], skeleton=motion.skeleton, ghost=fw.q_ref,
-                         phase=motion.phase[idx])
-            shows = "the MuJoCo forward simulation, the prediction as a translucent ghost"
-            if not fwd["upright"]:
-                shows += f" (the simulation fell at {fwd['fall_time_s']:.2f} s)"
+            if fwd["upright"]:
+                # The MuJoCo forward simulation, the prediction as a translucent ghost.
+                idx = np.clip(np.searchsorted(motion.time, fw.time + 1e-9, side="right") - 1, 0, len(motion.time) - 1)
+                render_video(tmp_mp4, fw.q, fw.time, motion.box_mass[idx], skeleton=motion.skeleton, ghost=fw.q_ref,
+                             phase=motion.phase[idx])
+                shows = "the MuJoCo forward simulation, the prediction as a translucent ghost"
+            else:
+                # A fallen simulation's video shows its collapse and ends there: the prediction
+                # itself, whole, and the fall where it can be seen (the Rerun recording).
+                render_video(tmp_mp4, motion.q, motion.time, motion.box_mass, skeleton=motion.skeleton,
+                             phase=motion.phase)
+                shows = (f"the prediction played in the MuJoCo twin (the forward simulation fell at "
+                         f"{fwd['fall_time_s']:.2f} s: validation.json, and the Rerun recording shows it)")
             summary_dict["video"] = shows
             sys.stdout.write(f"video: {shows}\n")
             moves.append((tmp_mp4, Path(video)))
