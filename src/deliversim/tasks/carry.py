@@ -133,9 +133,8 @@ def carry_numerics() -> Numerics:
 
 
 HUMAN_RATES = 1e-4  # the human model's torque-rate weight in the step (TORQUE_RATE: 1e-3)
-# Its force rates: each foot's resultant at 2e-4, each contact point's at a tenth of
-# HUMAN_RATES (both at 1e-4 on the points before: the transitions' feet peaked at 1.45-1.60
-# weights; docs/findings/carrying.md, "The feet's force rate").
+# Its force rates: each foot's resultant, and each contact point's at a tenth of HUMAN_RATES
+# (docs/findings/carrying.md, "The feet's force rate").
 HUMAN_FOOT_FORCE_RATE = 2e-4
 HUMAN_POINT_FORCE_RATE = 1e-5
 HUMAN_JOINT_ACCELERATION = 0.01  # its Numerics.joint_acceleration

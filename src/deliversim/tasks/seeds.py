@@ -28,11 +28,9 @@ from deliversim.tasks.problem import CompiledPhase, SolveResult, Start
 
 SEED_DIR = Path(str(files("deliversim.tasks") / "data" / "seeds"))
 PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s, m
-# Kinds whose boundary states' time derivatives count less in the distance: the human start's
-# end-state velocities (m/s, rad/s) and accelerations (rad/s^2) reach 50 and swamped the
-# positions', so that a 120 N start blended 0.67 of the 80 N seed; scaled so, it took 89
-# iterations at the bench's five off-grid inputs against 154 (docs/findings/seeds.md,
-# "Blending the human start").
+# Kinds whose boundary states' time derivatives count in larger units: at unit scale the
+# human start's end-state accelerations swamped the positions and the blend mixed seeds of
+# other box weights (docs/findings/seeds.md, "Blending the human start").
 KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0}}
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"

@@ -80,10 +80,8 @@ class Numerics:
     torque_rate: float = 0.0
     # Weight of int (dF_foot/dt / weight)^2 dt over each foot's resultant force (fore-aft and
     # vertical, the sum of its points'): Rebula & Kuo 2015's force-rate cost is the leg's
-    # force, not its points', and with the points' rate alone moving the load from heel to
-    # ball cost as much as a change of the leg's force, and the start's and stop's feet
-    # peaked at 1.45-1.6 weights (docs/findings/carrying.md, "The feet's force rate"). 0:
-    # the points' rate alone.
+    # force; the points' rate alone also charges moving the load along the foot
+    # (docs/findings/carrying.md, "The feet's force rate"). 0: the points' rate alone.
     foot_force_rate: float = 0.0
     # Passive elastic moments of hip, knee and ankle (Riener & Edrich 1999,
     # deliversim.dynamics.passive): the effort and the strength limits then bound the net

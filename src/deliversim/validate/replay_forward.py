@@ -93,9 +93,8 @@ class ForwardReplay:
 
     def as_trace(self) -> dict:
         """The replay as the plain-dict trace of ``deliversim.viz.trace`` (for Rerun, figures),
-        up to its fall (fall_time) if it fell: the fallen body's contact forces and feedback
-        torques (up to 10^4 N and 10^5 N m in its last steps) say nothing about the prediction
-        and would set the recording's plot scales."""
+        up to its fall (fall_time) if it fell: what the fallen body does after it says nothing
+        about the prediction (the metrics leave it out too)."""
         n = len(self.time)
         if self.fall_time is not None:
             n = max(2, int(np.searchsorted(self.time, self.fall_time, side="left")))
