@@ -32,23 +32,28 @@ HUMAN_NUMERICS = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, pa
 
 
 def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
-    """rolled(): each pivot on the ball followed by a swing gives its last knot interval to
-    the tip (0.1 of a step: one of the step's ten); the schedules still tile their phase."""
-    for leg, n in ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
-                   (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS)):
-        assert rolled(leg, 0.0) == list(leg)
-        r = rolled(leg, 0.1)
-        assert r[0][0] == 0 and r[-1][1] == n and all(a[1] == b[0] for a, b in zip(r, r[1:], strict=False))
-        for k, (a, b, mode) in enumerate(r):
-            if mode == "tip":
-                assert b - a == 1 and r[k - 1][2] == "pivot" and r[k + 1][2] == "swing"
-        pushes = sum(1 for k, e in enumerate(leg[:-1]) if e[2] == "pivot" and leg[k + 1][2] == "swing")
-        assert sum(1 for e in r if e[2] == "tip") == pushes
-        assert [e for e in r if e[2] not in ("pivot", "tip")] == [e for e in leg if e[2] != "pivot"]
-        first, then = first_swing(r)
-        assert first + then == r and then[0][2] == "swing" and all(e[2] != "swing" for e in first)
-    with pytest.raises(ValueError, match="leaves no pivot"):
-        rolled([(0, 1, "pivot"), (1, 5, "swing")], 0.1)
+    """rolled(): each pivot on the ball followed by a swing gives its last toe_roll of a step
+    (one or two of the step's ten knot intervals) to the tip, at most all but one of its
+    intervals (the start's two-interval first push-offs roll over one); the schedules still
+    tile their phase."""
+    for roll in (0.1, 0.2):
+        n_roll = round(roll * 10)
+        for leg, n in ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
+                       (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS)):
+            assert rolled(leg, 0.0) == list(leg)
+            r = rolled(leg, roll)
+            assert r[0][0] == 0 and r[-1][1] == n and all(a[1] == b[0] for a, b in zip(r, r[1:], strict=False))
+            pivots = {b: b - a for a, b, mode in leg if mode == "pivot"}
+            for k, (a, b, mode) in enumerate(r):
+                if mode == "tip":
+                    assert b - a == min(n_roll, pivots[b] - 1) and r[k - 1][2] == "pivot" and r[k + 1][2] == "swing"
+            pushes = sum(1 for k, e in enumerate(leg[:-1]) if e[2] == "pivot" and leg[k + 1][2] == "swing")
+            assert sum(1 for e in r if e[2] == "tip") == pushes
+            assert [e for e in r if e[2] not in ("pivot", "tip")] == [e for e in leg if e[2] != "pivot"]
+            first, then = first_swing(r)
+            assert first + then == r and then[0][2] == "swing" and all(e[2] != "swing" for e in first)
+    assert rolled([(0, 1, "pivot"), (1, 5, "swing")], 0.1) == [(0, 1, "pivot"), (1, 5, "swing")]  # no room
+    assert rolled([(0, 2, "pivot"), (2, 5, "swing")], 0.2) == [(0, 1, "pivot"), (1, 2, "tip"), (2, 5, "swing")]
 
 
 def test_every_heel_landing_rolls_down_as_long_as_the_steps():
@@ -106,7 +111,7 @@ def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):
 def test_a_heel_strike_delivery_rolls_off_the_toes_in_its_steps_only(skeleton, tmp_path, capsys):
     """The heel-strike transitions push off on the ball (their schedules have no roll); the
     steps keep theirs. A roll off a knot is a clear one-line error, exit 2, nothing written."""
-    s = DeliverySettings(join="heel_strike").validate(skeleton)
+    s = DeliverySettings.for_model("human", join="heel_strike").validate(skeleton)
     assert s.carry().toe_roll == 0.1 and s.start_kind == "start_heel" and s.stop_kind == "stop_flat"
     assert not any(g.startswith("tip_") for g in transition_of(skeleton, s, "stop_flat").g_names)
     out = tmp_path / "run"
@@ -144,7 +149,7 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     from deliversim.tasks.carry import CarrySettings, human_numerics
 
     h = DeliverySettings.for_model("human")
-    assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.1, 5.0)
+    assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.2, 5.0)
     assert h.numerics == human_numerics() and h.numerics.passive_moments and h.numerics.ankle_tendon == 600.0
     assert DeliverySettings.for_model("human") == DeliverySettings()  # the default model
     assert CarrySettings.for_model("human") == CarrySettings()
@@ -153,8 +158,9 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     assert t.numerics == carry_numerics()
     flat = DeliverySettings.for_model("human", landing="flat")  # a flat landing takes the thesis's join
     assert (flat.join, flat.rocker_end, flat.toe_roll, flat.pelvis_tilt) == ("heel_strike", 0.2, 0.1, 5.0)
+    flat.validate()  # and the longest toe roll that join has
     c = CarrySettings.for_model("human", speed=1.4, pelvis_tilt=8.0)
-    assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.1, "mid_stance")
+    assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.2, "mid_stance")
     parser = cli.build_parser()
     f = tmp_path / "task.toml"
     f.write_text('[deliver]\nmodel = "human"\ntoe_roll = 0.0\n[numerics]\nankle_tendon = 400.0\n')
@@ -249,7 +255,8 @@ def test_the_feet_force_rate_charges_each_foot_s_resultant(skeleton):
                                                         ("transition_2", "r", 1)])
 def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
     """In every tip interval of the mid-stance transitions (START_MID_LEFT's two push-offs,
-    START_MID_RIGHT's and STOP_MID_RIGHT's one) the toe tip rests within the heel pad's give
+    START_MID_RIGHT's and STOP_MID_RIGHT's one; two knot intervals where the pivot has room,
+    one in the start's first two) the toe tip rests within the heel pad's give
     between the samples too, only the tip is loaded, and the ball rises off the floor."""
     from deliversim.dynamics.functions import CONTACT_KEYS
     from deliversim.tasks.dense import evaluate_phase
@@ -259,7 +266,8 @@ def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase
     base = {("transition_1", "l"): START_MID_LEFT, ("transition_1", "r"): START_MID_RIGHT,
             ("transition_2", "r"): STOP_MID_RIGHT}[phase, side]
     n = START_MID_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
-    tips = [(a, b) for a, b, mode in rolled(base, 0.1, 0.3) if mode == "tip"]
+    s = DeliverySettings.for_model("human")
+    tips = [(a, b) for a, b, mode in rolled(base, s.toe_roll, s.rocker_end) if mode == "tip"]
     assert len(tips) == n_tips
     for a, b in tips:
         t = np.linspace(a / n, b / n, 101) * o.result.duration

@@ -158,3 +158,27 @@ def test_refuses_to_store_a_failed_solve(skeleton, tmp_path):
     with pytest.raises(ValueError, match="failed"):
         seeds.save("lift", "x", pb, pb.unpack_params(s.params), replace(r, success=False), tmp_path)
     assert not list(tmp_path.iterdir())
+
+
+def test_without_a_seed_of_its_structure_a_solve_starts_near_one_of_another(skeleton):
+    """seeds.other_structure: the human step with a shorter toe roll (another schedule, the
+    same variables) has no seed of its own; it starts from the stored human step's x (primal
+    only, as near an optimum) instead of the automatic guess, and converges there."""
+    from deliversim.tasks.carry import step_params
+    from deliversim.tasks.carry_midstance import mid_stance_problem
+    from deliversim.tasks.deliver import DeliverySettings
+
+    c = DeliverySettings.for_model("human").carry()
+    pb = mid_stance_problem(skeleton, c.numerics, c.rocker_end, 0.1, float(np.radians(c.pelvis_tilt)))
+    params = step_params(c, c.weight / skeleton.gravity)
+    kind = "carry_mid_human"
+    assert seeds.nearest(kind, pb, params) is None
+    other = seeds.other_structure(kind, pb, params)
+    assert other is not None and other.key != pb.structure_key and other.name == f"{kind}__80N_1.2"
+
+    def no_guess():
+        raise AssertionError("the automatic guess was used")
+
+    r = seeds.solve_from_seed_or_guess(kind, pb, params, no_guess)
+    assert r.success and r.max_violation <= 1e-6
+    assert r.start == f"seed {kind}__80N_1.2 of another structure (primal only)", r.start

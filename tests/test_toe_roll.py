@@ -23,6 +23,11 @@ def test_the_toe_roll_is_checked():
         with pytest.raises(UsageError, match="toe_roll"):
             CarrySettings.for_model("thesis", toe_roll=bad).validate()
     CarrySettings.for_model("thesis", landing="heel", join="mid_stance", toe_roll=ROLL).validate()
+    # From mid-stance the roll may span the double support (from the other heel's landing).
+    CarrySettings.for_model("thesis", landing="heel", join="mid_stance", toe_roll=TOE_OFF).validate()
+    for bad in (0.3, 0.15):
+        with pytest.raises(UsageError, match="toe_roll"):
+            CarrySettings.for_model("thesis", landing="heel", join="mid_stance", toe_roll=bad).validate()
 
 
 def human_settings(**kw) -> CarrySettings:

@@ -144,7 +144,10 @@ HUMAN_ANKLE_TENDON = 600.0  # N m/rad, its Numerics.ankle_tendon
 # (docs/findings/carrying.md, "The human model in the delivery").
 HUMAN_PELVIS_ACCELERATION = 0.1
 # The human model's foot (tasks.walking_model), CarrySettings's and DeliverySettings's defaults.
-HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.1, "pelvis_tilt": 5.0}
+# The toe roll spans the step's double support, the toe rocker of people's pre-swing
+# (docs/findings/carrying.md, "Rolling off the toes through the double support").
+HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.2, "pelvis_tilt": 5.0}
+HEEL_STRIKE_TOE_ROLL = 0.1  # the longest roll of a step joined at heel strike (toe-off at 0.2, on the step's knots)
 THESIS_FOOT = {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCKER_END, "toe_roll": 0.0,
                "pelvis_tilt": PELVIS_TILT_DEG}
 
@@ -166,8 +169,9 @@ DEFAULT_MODEL = "human"  # CarrySettings's and DeliverySettings's defaults
 def model_fields(model: str, given: dict | None = None) -> dict:
     """The fields walking model `model` sets (CarrySettings's and DeliverySettings's names),
     with `given` over them. A flat landing given under the human model also takes the
-    thesis's join and roll-down (the flat landing inside a mid-stance step is not built),
-    the rest of the model staying (tasks.walking_model)."""
+    thesis's join and roll-down (the flat landing inside a mid-stance step is not built); a
+    step joined at heel strike takes at most the longest toe roll that join has; the rest of
+    the model stays (tasks.walking_model)."""
     if model not in MODELS:
         raise UsageError(f"model = {model!r} is not one of {', '.join(MODELS)}")
     given = dict(given or {})
@@ -175,6 +179,8 @@ def model_fields(model: str, given: dict | None = None) -> dict:
         HUMAN_FOOT | {"numerics": human_numerics()})
     if given.get("landing") == "flat":
         out |= {"join": "heel_strike", "rocker_end": HEEL_ROCKER_END}
+    if (given.get("join") or out["join"]) == "heel_strike":
+        out["toe_roll"] = min(out["toe_roll"], HEEL_STRIKE_TOE_ROLL)
     return out | given
 
 
@@ -189,7 +195,8 @@ class CarrySettings:
     join: 'heel_strike' (the thesis's step) or 'mid_stance' (tasks.carry_midstance: C2 joins),
     toe_roll: the fraction of the step before toe-off that the trailing foot rolls up about
     its toes' tip, the toes leaving the floor from the ball forward (0: it pivots on the
-    ball until toe-off, as in the thesis; on a knot, below TOE_OFF:
+    ball until toe-off, as in the thesis; on a knot, below TOE_OFF, or up to it joined at
+    mid-stance, where it starts at the other heel's landing:
     docs/findings/carrying.md, "Rolling off the toes"), pelvis_tilt: the bound on the pelvis's
     pitch while walking (deg; 30, the data file's, in the thesis model; people's pelvis stays
     within a few degrees of its standing tilt: docs/findings/carrying.md, "The pelvis's tilt")."""
@@ -245,9 +252,13 @@ class CarrySettings:
                              f"{MID_STANCE_ROCKER_MAX:g}: the heel lands half-way through the step and must be flat "
                              "before the step ends")
         on_knot = abs(self.toe_roll * knots - round(self.toe_roll * knots)) < 1e-9
-        if not (0.0 <= self.toe_roll < TOE_OFF - 1e-9 and on_knot):
-            raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 to below "
-                             f"{TOE_OFF:g} (toe-off): the roll starts on a knot while the foot pivots on its ball")
+        # From mid-stance the roll may span the whole double support (it starts at the other
+        # heel's landing); from heel strike it starts while the foot pivots on its ball.
+        most, below = (TOE_OFF, "up to") if self.join == "mid_stance" else (TOE_OFF - 1.0 / knots, "below")
+        if not (0.0 <= self.toe_roll <= most + 1e-9 and on_knot):
+            raise UsageError(f"toe_roll = {self.toe_roll:g} must be a multiple of 1/{knots} from 0 {below} "
+                             f"{TOE_OFF:g} (toe-off) with join = {self.join!r}: the roll starts on a knot, "
+                             "after the other heel's landing")
         _check_range("pelvis tilt bound", self.pelvis_tilt, 1.0, PELVIS_TILT_DEG, "deg")
         cadence = 60.0 * self.speed / self.length
         if not CADENCE_RANGE[0] <= cadence <= CADENCE_RANGE[1]:

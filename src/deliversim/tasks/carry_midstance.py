@@ -26,6 +26,7 @@ from deliversim.model.skeleton import Skeleton
 from deliversim.motion.bspline import basis, fit
 from deliversim.tasks.carry import (
     HEEL_ROCKER_END,
+    HEEL_STRIKE_TOE_ROLL,
     LEG_DOFS,
     PELVIS_ROCK,
     PELVIS_TILT_BOUND,
@@ -167,7 +168,7 @@ def solve_mid_stance(
     kind = "carry_mid" + seed_tag(settings)
 
     def from_heel_strike():
-        heel_strike = replace(settings, join="heel_strike")
+        heel_strike = replace(settings, join="heel_strike", toe_roll=min(settings.toe_roll, HEEL_STRIKE_TOE_ROLL))
         if x0 is None:  # a flat landing has no roll-down; the seeded step, without the toe roll
             heel_strike = replace(heel_strike, landing="flat", rocker_end=HEEL_ROCKER_END, toe_roll=0.0,
                                   pelvis_tilt=PELVIS_TILT_DEG)

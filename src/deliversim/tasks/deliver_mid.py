@@ -191,7 +191,9 @@ def problems(skel, settings) -> list[CompiledPhase]:
 
 def flat_settings(settings):
     """The same delivery with flat landings and heel-strike joins (its stop guesses ours)."""
-    return replace(settings, landing="flat", join="heel_strike")
+    from deliversim.tasks.carry import HEEL_STRIKE_TOE_ROLL
+
+    return replace(settings, landing="flat", join="heel_strike", toe_roll=min(settings.toe_roll, HEEL_STRIKE_TOE_ROLL))
 
 
 def transition_of(skel, settings, kind: str, coarse: bool = False) -> CompiledPhase:

@@ -2,7 +2,8 @@
 
 Every phase solve first starts IPOPT from stored seeds of the same problem structure: a
 convex blend of the BLEND_SEEDS nearest (distance between packed parameters, scaled by
-PARAM_SCALES), else the nearest, else a homotopy from it, else the automatic guess. The
+PARAM_SCALES), else the nearest, else a homotopy from it, else (none of this structure) the
+nearest seed of another structure with the same variables, else the automatic guess. The
 answer is always IPOPT's, on the current problem, with the same convergence and violation
 checks; a seed only decides where IPOPT starts (``SolveResult.start`` says which, and the
 run's summary.json records it).
@@ -31,7 +32,10 @@ PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s,
 # Kinds whose boundary states' time derivatives count in larger units: at unit scale the
 # human start's end-state accelerations swamped the positions and the blend mixed seeds of
 # other box weights (docs/findings/seeds.md, "Blending the human start").
-KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0}}
+# The human stop's start state likewise (its nearest seed had been one of another box weight
+# at 130 N, 1.05 m/s and 120 N, 1.35 m/s: docs/findings/seeds.md, "The stop's nearest seed").
+KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0},
+               "transition_stop_mid_human": {"du0": 10.0, "ddu0": 100.0}}
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"
 BLEND_SEEDS = 6  # a blended start combines at most this many nearest seeds
@@ -88,6 +92,20 @@ def _candidates(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str,
     key = pb.structure_key
     found = [s for s in library(phase) if s.key == key and s.name not in exclude and s.params.shape == p.shape]
     return sorted(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)))
+
+
+def other_structure(phase: str, pb: CompiledPhase, params: dict, exclude: tuple[str, ...] = ()) -> Seed | None:
+    """The seed nearest to params among this phase's seeds of another structure whose
+    variables are laid out as pb's (a schedule or a bound changed: a toe roll, a roll-down),
+    or None. Only its x can serve (its multipliers belong to other constraints): a start near
+    an optimum, much nearer than the automatic guess."""
+    if not seeds_enabled():
+        return None
+    p, sc = pb.pack_params(params), _scales(pb, phase)
+    size, key = pb.layout.size, pb.structure_key
+    found = [s for s in library(phase) if s.key != key and s.name not in exclude
+             and s.params.shape == p.shape and s.x.shape == (size,)]
+    return min(found, key=lambda s: float(np.linalg.norm((s.params - p) / sc)), default=None)
 
 
 # Spline coordinates that are lengths (m): the pelvis point's and the balls' positions.
@@ -156,7 +174,9 @@ def solve_from_seed_or_guess(
 ) -> SolveResult:
     """Warm start from the blend of the nearest seeds (if there is one), else or if that
     fails from the nearest seed; if that fails, walk from the seed's parameters to
-    these in HOMOTOPY_STEPS warm-started solves; if there is no seed or both fail, solve from
+    these in HOMOTOPY_STEPS warm-started solves; with no seed of this structure, from the
+    nearest seed of another one (other_structure; primal only, as near an optimum); if
+    there is no seed or all fail, solve from
     guess() (a callable returning x0, (x0, (lam_x, lam_g)) to start from multipliers
     too, or a problem.Start), restarting once from where that solve stopped if it stopped feasible but
     unconfirmed. kw go to CompiledPhase.solve. The result's
@@ -202,6 +222,11 @@ def solve_from_seed_or_guess(
             x, lam = r.x, (r.lam_x, r.lam_g)
         if r.success:
             return total(replace(r, start=f"{name}, {HOMOTOPY_STEPS} homotopy steps"))
+    if seed is None and (other := other_structure(phase, pb, params, exclude)) is not None:
+        r = attempt(params, similar_start(pb, other.x), near=True,
+                    start=f"seed {other.name} of another structure (primal only){similar}")
+        if r.success:
+            return total(r)
     g = guess()
     if not isinstance(g, Start):
         g = Start(*g) if isinstance(g, tuple) else Start(g)

@@ -259,23 +259,25 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
 def rolled(leg, toe_roll: float, rocker_end: float = HEEL_ROCKER_END) -> list[tuple[int, int, str]]:
     """A schedule in knot intervals (START_MID_*, STOP_MID_*, written for HEEL_ROCKER_END)
     whose every push-off (a pivot on the ball followed by a swing) ends with toe_roll
-    carrying steps (STEP_INTERVALS knot intervals each) on the toes' tip and whose every heel
+    carrying steps (STEP_INTERVALS knot intervals each) on the toes' tip, at most all but one
+    of its intervals, and whose every heel
     landing rolls down for rocker_end steps, the flat foot after it starting later, as the
     carrying step's (CarrySettings.toe_roll, rocker_end); the same schedule for 0 and
     HEEL_ROCKER_END."""
     n, extra = round(toe_roll * STEP_INTERVALS), round((rocker_end - HEEL_ROCKER_END) * STEP_INTERVALS)
     out = []
     for k, (a, b, mode) in enumerate(leg):
-        pushes = n and mode == "pivot" and k + 1 < len(leg) and leg[k + 1][2] == "swing"
-        if pushes and b - n <= a:
-            raise ValueError(f"a toe roll of {n} knot intervals leaves no pivot on the ball in ({a}, {b})")
+        # A push-off shorter than the roll (the start's first steps: two intervals on the ball)
+        # keeps one interval on the ball and rolls over the rest.
+        roll = min(n, b - a - 1)
+        pushes = roll > 0 and mode == "pivot" and k + 1 < len(leg) and leg[k + 1][2] == "swing"
         if mode == "heel":
             b += extra
         elif k and leg[k - 1][2] == "heel":
             a += extra
         if a >= b:
             raise ValueError(f"a roll-down of {rocker_end:g} steps leaves no flat foot after the heel at {a}")
-        out += [(a, b - n, "pivot"), (b - n, b, "tip")] if pushes else [(a, b, mode)]
+        out += [(a, b - roll, "pivot"), (b - roll, b, "tip")] if pushes else [(a, b, mode)]
     return out
 
 
