@@ -95,12 +95,19 @@ def test_mid_stance_needs_the_heel_landing(skeleton):
         CarrySettings.for_model("thesis", join="sideways").validate()
 
 
-def test_a_roll_down_without_seeds_starts_from_the_flat_heel_strike_step(skeleton):
+@pytest.mark.parametrize("other_structures", [False, True])
+def test_a_roll_down_without_seeds_starts_from_the_flat_heel_strike_step(skeleton, monkeypatch, other_structures):
     """A mid-stance step whose structure has no stored seeds (the heel rolling down over 0.3
-    of the step) starts from the flat-landing heel-strike step of the same inputs shifted
-    half a step, and converges C2 at its join as the seeded one does."""
+    of the step) starts near the stored step of another structure (seeds.other_structure: the
+    roll-down over 0.2) or, with none, from the flat-landing heel-strike step of the same
+    inputs shifted half a step, and converges C2 at its join as the seeded one does."""
+    from deliversim.tasks import seeds
+
+    if not other_structures:
+        monkeypatch.setattr(seeds, "other_structure", lambda *a, **k: None)
     o = solve_step(skeleton, CarrySettings.for_model("thesis", landing="heel", join="mid_stance", rocker_end=0.3))
     assert o.result.success and o.result.max_violation <= 1e-6
-    assert o.result.start.startswith("guess")
+    expected = "seed carry_mid__80N_1.2 of another structure" if other_structures else "guess"
+    assert o.result.start.startswith(expected), o.result.start
     m = evaluate_phase(o, np.array([0.0, o.result.duration]))
     np.testing.assert_allclose(m.qdd[-1], m.qdd[0][MIRROR], atol=1e-4)

@@ -149,7 +149,7 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     from deliversim.tasks.carry import CarrySettings, human_numerics
 
     h = DeliverySettings.for_model("human")
-    assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.2, 5.0)
+    assert (h.landing, h.join, h.rocker_end, h.toe_roll, h.pelvis_tilt) == ("heel", "mid_stance", 0.3, 0.1, 5.0)
     assert h.numerics == human_numerics() and h.numerics.passive_moments and h.numerics.ankle_tendon == 600.0
     assert DeliverySettings.for_model("human") == DeliverySettings()  # the default model
     assert CarrySettings.for_model("human") == CarrySettings()
@@ -160,7 +160,7 @@ def test_a_walking_model_sets_the_defaults_and_every_field_given_wins(tmp_path):
     assert (flat.join, flat.rocker_end, flat.toe_roll, flat.pelvis_tilt) == ("heel_strike", 0.2, 0.1, 5.0)
     flat.validate()  # and the longest toe roll that join has
     c = CarrySettings.for_model("human", speed=1.4, pelvis_tilt=8.0)
-    assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.2, "mid_stance")
+    assert (c.speed, c.pelvis_tilt, c.toe_roll, c.join) == (1.4, 8.0, 0.1, "mid_stance")
     parser = cli.build_parser()
     f = tmp_path / "task.toml"
     f.write_text('[deliver]\nmodel = "human"\ntoe_roll = 0.0\n[numerics]\nankle_tendon = 400.0\n')
@@ -255,8 +255,8 @@ def test_the_feet_force_rate_charges_each_foot_s_resultant(skeleton):
                                                         ("transition_2", "r", 1)])
 def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
     """In every tip interval of the mid-stance transitions (START_MID_LEFT's two push-offs,
-    START_MID_RIGHT's and STOP_MID_RIGHT's one; two knot intervals where the pivot has room,
-    one in the start's first two) the toe tip rests within the heel pad's give
+    START_MID_RIGHT's and STOP_MID_RIGHT's one; TRANSITION_TOE_ROLL, one knot interval) the
+    toe tip rests within the heel pad's give
     between the samples too, only the tip is loaded, and the ball rises off the floor."""
     from deliversim.dynamics.functions import CONTACT_KEYS
     from deliversim.tasks.dense import evaluate_phase
@@ -266,8 +266,11 @@ def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase
     base = {("transition_1", "l"): START_MID_LEFT, ("transition_1", "r"): START_MID_RIGHT,
             ("transition_2", "r"): STOP_MID_RIGHT}[phase, side]
     n = START_MID_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
+    from deliversim.tasks.deliver_mid import TRANSITION_TOE_ROLL
+
     s = DeliverySettings.for_model("human")
-    tips = [(a, b) for a, b, mode in rolled(base, s.toe_roll, s.rocker_end) if mode == "tip"]
+    tips = [(a, b) for a, b, mode in rolled(base, min(s.toe_roll, TRANSITION_TOE_ROLL), s.rocker_end)
+            if mode == "tip"]
     assert len(tips) == n_tips
     for a, b in tips:
         t = np.linspace(a / n, b / n, 101) * o.result.duration

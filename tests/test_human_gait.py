@@ -1,8 +1,10 @@
-"""Issue 15, item 4 on the human model's carrying step (the default walking model), at the
-thesis defaults and the three other cases, on the dense output (tasks.gait_measures): the
-knee in loading and swing, the hip's range, the joint speeds, a double-humped vertical GRF
-within 1.4 body-plus-box weights; and the pre-swing that makes them so (the toe roll over the
-double support: docs/findings/carrying.md, "Rolling off the toes through the double support")."""
+"""Issue 15, item 4 on the human model's carrying step rolling off the toes over its whole
+double support (toe_roll = TOE_ROLL, selectable; the default rolls 0.1), at the thesis
+defaults and the three other cases, on the dense output (tasks.gait_measures): the knee in
+loading and swing, the hip's range, the joint speeds, a double-humped vertical GRF within 1.4
+body-plus-box weights; and the pre-swing that makes them so (docs/findings/carrying.md,
+"Rolling off the toes through the double support"). The steps start near the default's
+seeds (seeds.other_structure)."""
 
 from __future__ import annotations
 
@@ -16,11 +18,13 @@ from deliversim.tasks.dense import evaluate_phase
 from deliversim.tasks.gait_measures import gait_table
 
 CASES = [(80.0, 1.2), (80.0, 1.4), (160.0, 1.2), (80.0, 1.0)]
+TOE_ROLL = 0.2
 
 
 @pytest.fixture(scope="module")
 def steps(skeleton):
-    return {case: solve_step(skeleton, DeliverySettings(weight=case[0], speed=case[1]).carry()) for case in CASES}
+    return {case: solve_step(skeleton, DeliverySettings(weight=case[0], speed=case[1], toe_roll=TOE_ROLL).carry())
+            for case in CASES}
 
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{w:g}N_{v}" for w, v in CASES])

@@ -144,9 +144,10 @@ HUMAN_ANKLE_TENDON = 600.0  # N m/rad, its Numerics.ankle_tendon
 # (docs/findings/carrying.md, "The human model in the delivery").
 HUMAN_PELVIS_ACCELERATION = 0.1
 # The human model's foot (tasks.walking_model), CarrySettings's and DeliverySettings's defaults.
-# The toe roll spans the step's double support, the toe rocker of people's pre-swing
-# (docs/findings/carrying.md, "Rolling off the toes through the double support").
-HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.2, "pelvis_tilt": 5.0}
+# toe_roll 0.2 (the step's whole double support, people's pre-swing) walks closer to people
+# but is not the default yet (docs/findings/carrying.md, "Rolling off the toes through the
+# double support").
+HUMAN_FOOT = {"landing": "heel", "join": "mid_stance", "rocker_end": 0.3, "toe_roll": 0.1, "pelvis_tilt": 5.0}
 HEEL_STRIKE_TOE_ROLL = 0.1  # the longest roll of a step joined at heel strike (toe-off at 0.2, on the step's knots)
 THESIS_FOOT = {"landing": "flat", "join": "heel_strike", "rocker_end": HEEL_ROCKER_END, "toe_roll": 0.0,
                "pelvis_tilt": PELVIS_TILT_DEG}

@@ -196,12 +196,19 @@ def flat_settings(settings):
     return replace(settings, landing="flat", join="heel_strike", toe_roll=min(settings.toe_roll, HEEL_STRIKE_TOE_ROLL))
 
 
+TRANSITION_TOE_ROLL = 0.1  # the longest toe roll of the mid-stance transitions' push-offs (steps of 0.1)
+
+
 def transition_of(skel, settings, kind: str, coarse: bool = False) -> CompiledPhase:
     """The compiled transition `kind` of a delivery (DeliverySettings: its walking numerics
-    and, in the mid-stance kinds, its toe roll and heel roll-down; the heel-strike kinds push
+    and, in the mid-stance kinds, its toe roll up to TRANSITION_TOE_ROLL and heel roll-down; the heel-strike kinds push
     off on the ball and roll down as the thesis's); coarse: on refine.coarse_numerics's
     grid, for a cold start's first solve."""
     num = transition_numerics(kind, settings.numerics)
     mid = kind in ("start_mid", "stop_mid")
-    roll, rocker = (settings.toe_roll, settings.rocker_end) if mid else (0.0, HEEL_ROCKER_END)
+    # Their push-offs roll at most TRANSITION_TOE_ROLL: rolling over the double support the
+    # start's push-off held the toes at their strength (docs/findings/carrying.md, "Rolling off
+    # the toes through the double support").
+    roll = min(settings.toe_roll, TRANSITION_TOE_ROLL)
+    roll, rocker = (roll, settings.rocker_end) if mid else (0.0, HEEL_ROCKER_END)
     return transition_problem(skel, coarse_numerics(num) if coarse else num, kind, roll, rocker)
