@@ -32,8 +32,8 @@ PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s,
 # Kinds whose boundary states' time derivatives count in larger units: at unit scale the
 # human start's end-state accelerations swamped the positions and the blend mixed seeds of
 # other box weights (docs/findings/seeds.md, "Blending the human start").
-# The human stop's start state likewise (its nearest seed had been one of another box weight
-# at 130 N, 1.05 m/s and 120 N, 1.35 m/s: docs/findings/seeds.md, "The stop's nearest seed").
+# The human stop's start state likewise (unscaled, its nearest seed could be one of another
+# box weight: docs/findings/seeds.md, "The stop's nearest seed").
 KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0},
                "transition_stop_mid_human": {"du0": 10.0, "ddu0": 100.0}}
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
