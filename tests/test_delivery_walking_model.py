@@ -15,6 +15,9 @@ from deliversim.cli_errors import UsageError
 from deliversim.tasks.carry import carry_numerics, human_numerics
 from deliversim.tasks.deliver import DeliverySettings, transition_of
 from deliversim.tasks.transition import (
+    START_MID3_INTERVALS,
+    START_MID3_LEFT,
+    START_MID3_RIGHT,
     START_MID_INTERVALS,
     START_MID_LEFT,
     START_MID_RIGHT,
@@ -23,12 +26,17 @@ from deliversim.tasks.transition import (
     STOP_MID_RIGHT,
     first_swing,
     rolled,
+    schedule_splits,
     transition_numerics,
     transition_problem,
 )
 
 HUMAN_NUMERICS = replace(carry_numerics(), force_rate=1e-4, torque_rate=1e-4, transition_force_scale=10.0,
                          passive_moments=True, joint_acceleration=0.01, ankle_tendon=600.0)
+# The mid-stance transitions' schedules and their lengths in knot intervals.
+LEGS = ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
+        (START_MID3_LEFT, START_MID3_INTERVALS), (START_MID3_RIGHT, START_MID3_INTERVALS),
+        (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS))
 
 
 def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
@@ -38,8 +46,7 @@ def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
     tile their phase."""
     for roll in (0.1, 0.2):
         n_roll = round(roll * 10)
-        for leg, n in ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
-                       (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS)):
+        for leg, n in LEGS:
             assert rolled(leg, 0.0) == list(leg)
             r = rolled(leg, roll)
             assert r[0][0] == 0 and r[-1][1] == n and all(a[1] == b[0] for a, b in zip(r, r[1:], strict=False))
@@ -52,6 +59,10 @@ def test_every_push_off_ends_on_the_toes_tip_and_nothing_else_moves():
             assert [e for e in r if e[2] not in ("pivot", "tip")] == [e for e in leg if e[2] != "pivot"]
             first, then = first_swing(r)
             assert first + then == r and then[0][2] == "swing" and all(e[2] != "swing" for e in first)
+            # one placement per landing swing; a swing under way at the end stays with the last
+            parts = schedule_splits(r)
+            assert sum(parts, []) == r and all(p[0][2] == "swing" for p in parts[1:])
+            assert len(parts) == 1 + sum(1 for k, e in enumerate(r[:-1]) if e[2] == "swing" and k)
     assert rolled([(0, 1, "pivot"), (1, 5, "swing")], 0.1) == [(0, 1, "pivot"), (1, 5, "swing")]  # no room
     assert rolled([(0, 2, "pivot"), (2, 5, "swing")], 0.2) == [(0, 1, "pivot"), (1, 2, "tip"), (2, 5, "swing")]
 
@@ -60,8 +71,7 @@ def test_every_heel_landing_rolls_down_as_long_as_the_steps():
     """rolled(..., rocker_end): each heel landing of the mid-stance transitions lasts
     rocker_end of a step (3 knot intervals for the human model's 0.3), the flat foot after it
     starts that much later, nothing else moves; up to the mid-stance step's largest (0.4)."""
-    for leg, n in ((START_MID_LEFT, START_MID_INTERVALS), (START_MID_RIGHT, START_MID_INTERVALS),
-                   (STOP_MID_LEFT, STOP_MID_INTERVALS), (STOP_MID_RIGHT, STOP_MID_INTERVALS)):
+    for leg, n in LEGS:
         for rocker in (0.3, 0.4):
             r = rolled(leg, 0.0, rocker)
             assert r[0][0] == 0 and r[-1][1] == n and all(a[1] == b[0] for a, b in zip(r, r[1:], strict=False))
@@ -77,7 +87,7 @@ def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
     """The model options and objective terms come from the delivery's [numerics]; the grid
     and the rates stay the transition's (the default walking numerics give the transitions
     of before)."""
-    for kind in ("start_mid", "stop_mid", "start", "stop"):
+    for kind in ("start_mid", "start_mid3", "stop_mid", "start", "stop"):
         assert transition_numerics(kind, carry_numerics()) == transition_numerics(kind)
         num = transition_numerics(kind, replace(HUMAN_NUMERICS, n_ctrl=17, n_samples=61))
         base = transition_numerics(kind)
@@ -98,7 +108,7 @@ def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):
     s = DeliverySettings(landing="heel", join="mid_stance", rocker_end=0.3, toe_roll=0.1, pelvis_tilt=5.0,
                          numerics=HUMAN_NUMERICS).validate(skeleton)
     assert s.carry().toe_roll == 0.1 and s.carry().numerics is HUMAN_NUMERICS
-    for kind, sides in (("start_mid", {"l", "r"}), ("stop_mid", {"r"})):
+    for kind, sides in (("start_mid", {"l", "r"}), ("start_mid3", {"l", "r"}), ("stop_mid", {"r"})):
         pb = transition_of(skeleton, s, kind)
         names = set(pb.g_names)
         assert {f"tip_{side}_y" for side in sides} <= names and {f"tip_{side}_z" for side in sides} <= names
@@ -194,7 +204,7 @@ def test_the_human_delivery_converges_from_its_own_seeds_and_joins_c2(human_deli
     from deliversim.ergonomics.summary import ergonomic_summary
 
     kinds = [human_delivery.phases[p].seed_kind for p in ("lift", "transition_1", "carry", "transition_2", "unload")]
-    assert kinds == ["lift_still", "transition_start_mid_human", "carry_mid_human", "transition_stop_mid_human",
+    assert kinds == ["lift_still", "transition_start_mid3_human", "carry_mid_human", "transition_stop_mid_human",
                      "lift_from_still"]
     for name, o in human_delivery.phases.items():
         assert o.result.success and o.result.max_violation <= 1e-6, (name, o.result.status)
@@ -299,11 +309,11 @@ def test_the_feet_force_rate_charges_each_foot_s_resultant(skeleton):
     assert expected > 0 and got == pytest.approx(expected, rel=1e-9)
 
 
-@pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 2), ("transition_1", "r", 1),
+@pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 1), ("transition_1", "r", 2),
                                                         ("transition_2", "r", 1)])
 def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
-    """In every tip interval of the mid-stance transitions (START_MID_LEFT's two push-offs,
-    START_MID_RIGHT's and STOP_MID_RIGHT's one; TRANSITION_TOE_ROLL, one knot interval) the
+    """In every tip interval of the mid-stance transitions (START_MID3_RIGHT's two push-offs,
+    START_MID3_LEFT's and STOP_MID_RIGHT's one; TRANSITION_TOE_ROLL, one knot interval) the
     toe tip rests within the heel pad's give
     between the samples too, only the tip is loaded, and the ball rises off the floor."""
     from deliversim.dynamics.functions import CONTACT_KEYS
@@ -311,9 +321,9 @@ def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase
     from deliversim.tasks.gait import HEEL_PAD
 
     o = human_delivery.phases[phase]
-    base = {("transition_1", "l"): START_MID_LEFT, ("transition_1", "r"): START_MID_RIGHT,
+    base = {("transition_1", "l"): START_MID3_LEFT, ("transition_1", "r"): START_MID3_RIGHT,
             ("transition_2", "r"): STOP_MID_RIGHT}[phase, side]
-    n = START_MID_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
+    n = START_MID3_INTERVALS if phase == "transition_1" else STOP_MID_INTERVALS
     from deliversim.tasks.deliver_mid import TRANSITION_TOE_ROLL
 
     s = DeliverySettings.for_model("human")
@@ -404,8 +414,9 @@ def test_a_seed_in_another_basin_gives_way_to_the_next_nearest(skeleton, monkeyp
 
 def test_the_human_start_blends_the_seeds_of_its_inputs(skeleton):
     """seeds.KIND_SCALES: at 120 N, 1.35 m/s the human start's blend mixes seeds of its box
-    weight and speed (weights' mean within 2 N and 0.02 m/s; the unscaled end-state
-    accelerations gave 0.67 of the 80 N seed, a mean of 92 N), and the start converges from it."""
+    weight and speed (weights' mean within 2 N and 0.02 m/s; in the two-step start the unscaled
+    end-state accelerations gave 0.67 of the 80 N seed, a mean of 92 N), and the start converges
+    from it."""
     from deliversim.tasks import deliver_mid, seeds
     from deliversim.tasks.carry_midstance import solve_step
     from deliversim.tasks.deliver import _carry_frame_shift, start_params
@@ -415,8 +426,9 @@ def test_the_human_start_blends_the_seeds_of_its_inputs(skeleton):
     mid = solve_step(skeleton, s.carry())
     lift = solve_lift(skeleton, s.lift(), phase="lift", still_end=True)
     params = deliver_mid.start_mid_params(start_params(skeleton, replace(s, join="heel_strike"), lift, mid), mid,
-                                          _carry_frame_shift(skeleton, mid, 0.0))
-    kind, pb = "transition_start_mid_human", transition_of(skeleton, s, "start_mid")
+                                          _carry_frame_shift(skeleton, mid, 1.0))  # three steps: one more
+    assert s.start_kind == "start_mid3"
+    kind, pb = "transition_start_mid3_human", transition_of(skeleton, s, "start_mid3")
     mixed = seeds.blend(kind, pb, params)
     parts = [(float(w), name.split("__")[1]) for w, name in (t.split(" ") for t in mixed.name.split(" + "))]
     weight = sum(w * float(case.split("N_")[0]) for w, case in parts)
@@ -459,3 +471,64 @@ def test_a_fallen_replay_s_video_plays_the_whole_prediction(human_delivery, skel
     frames = mediapy.read_video(tmp_path / "v.mp4")
     assert len(frames) >= int((m.time[-1] - m.time[0]) * frames.metadata.fps)
     assert frames[-1].std() > 5.0  # the last frame shows a scene, the body standing after the unload
+
+
+def test_the_human_start_is_three_steps_and_two_stay_selectable(skeleton, tmp_path, capsys):
+    """DeliverySettings.start_steps: the human model starts in three steps ('start_mid3', the
+    right first, its steps landing on the knots of START_MID3_*), start_steps = 2 is the
+    two-step 'start_mid' and the thesis model's; a TOML value other than 2 or 3 is a one-line
+    error, exit 2, nothing written."""
+    assert DeliverySettings().start_kind == "start_mid3"
+    assert DeliverySettings(start_steps=2).start_kind == "start_mid"
+    assert DeliverySettings.for_model("thesis").start_steps == 2
+    assert DeliverySettings.for_model("thesis", join="mid_stance", landing="heel").start_kind == "start_mid"
+    assert DeliverySettings.for_model("human", start_steps=2).start_kind == "start_mid"
+    pb = transition_of(skeleton, DeliverySettings(), "start_mid3")
+    assert (pb.layout.n_ctrl, pb.layout.n_samples) == (START_MID3_INTERVALS + 3, 4 * START_MID3_INTERVALS + 1)
+    landings = {side: [a for a, _, mode in leg if mode == "heel"]
+                for side, leg in (("r", START_MID3_RIGHT), ("l", START_MID3_LEFT))}
+    assert landings == {"r": [16, 35], "l": [25]}
+    out = tmp_path / "run"
+    f = tmp_path / "task.toml"
+    f.write_text("[deliver]\nstart_steps = 4\n")
+    assert cli.main(["deliver", "--config", str(f), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "start_steps" in err[0] and "2 or 3" in err[0], err
+    assert not out.exists()
+
+
+def test_the_human_start_steps_right_left_right_a_step_apart(human_delivery, skeleton):
+    """The three-step start in the default delivery: the right foot's first step is first_step
+    step lengths (a design variable within FIRST_STEP_BOUNDS), then the left lands one step
+    length past it and the right one more, where the carrying step's right ball rests; each
+    foot stays put while flat. The whole delivery walks first_step + 2 + its carrying steps +
+    the stop's braking step, in step lengths."""
+    from deliversim.dynamics.functions import dynamics_functions
+    from deliversim.dynamics.numeric import point_kinematics
+    from deliversim.tasks.transition import FIRST_STEP_BOUNDS
+
+    t1 = human_delivery.phases["transition_1"]
+    m, L = t1.motion, human_delivery.phases["carry"].extra["step_length_m"]
+    first = t1.extra["first_step"]
+    assert FIRST_STEP_BOUNDS[0] - 1e-9 <= first <= FIRST_STEP_BOUNDS[1] + 1e-9
+    fns = dynamics_functions(skeleton)
+    pos = point_kinematics(skeleton, m.q)[0]
+    ball = {side: pos[:, fns.point_index(f"ball_{side}")] for side in "rl"}
+    k = (m.time - m.time[0]) / (m.time[-1] - m.time[0]) * START_MID3_INTERVALS  # knot intervals
+
+    def resting(side, a, b):
+        y = ball[side][(k >= a) & (k <= b), 0]
+        assert len(y) and np.ptp(y) < 1e-6, (side, a, b, np.ptp(y))
+        return y[0]
+
+    r0, l0 = resting("r", 0, 6), resting("l", 0, 16)
+    r1, l1, r2 = resting("r", 19, 22), resting("l", 28, 32), resting("r", 38, 40)
+    assert r0 == pytest.approx(l0, abs=1e-6)
+    assert (r1 - r0, l1 - r1, r2 - l1) == pytest.approx((first * L, L, L), abs=1e-6)
+    from deliversim.tasks.transition import first_step
+
+    t2 = human_delivery.phases["transition_2"]
+    braking = first_step(t2.problem, t2.result.x)  # the stop's braking step, in step lengths
+    d = human_delivery.dense_motion()
+    steps = DeliverySettings.for_model("human").steps
+    assert d.q[-1, 0] - d.q[0, 0] == pytest.approx((first + 2 + steps + braking) * L, abs=0.1)

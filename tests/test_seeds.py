@@ -14,7 +14,8 @@ from deliversim.tasks.settings import LiftSettings, Numerics
 
 KINDS = ("lift", "lift_still", "lift_from_state", "lift_from_still", "carry", "carry_mid", "transition_start",
          "transition_stop", "transition_start_heel", "transition_stop_flat", "transition_start_mid",
-         "transition_stop_mid", "carry_mid_human", "transition_start_mid_human", "transition_stop_mid_human")
+         "transition_stop_mid", "carry_mid_human", "transition_start_mid_human", "transition_start_mid3_human",
+         "transition_stop_mid_human")
 assert set(KINDS) == set(seed_problems(None))  # every kind of seed is checked
 
 

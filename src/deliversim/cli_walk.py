@@ -73,6 +73,7 @@ DELIVER_KEYS = (
     "rocker_end",
     "toe_roll",
     "pelvis_tilt",
+    "start_steps",
 )
 
 

@@ -70,6 +70,8 @@ PHASES = ("lift", "transition_1", "carry", "transition_2", "unload")
 # docs/findings/carrying.md, "The delivery on heel landings").
 STOP_GUESS_DURATION = {"stop": 1.0, "stop_flat": 0.8}
 MAX_STEPS = 20
+START_STEPS = 3  # DeliverySettings.start_steps
+START_STEP_CHOICES = (2, 3)
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,10 @@ class DeliverySettings:
     rocker_end: float = HUMAN_FOOT["rocker_end"]  # CarrySettings.rocker_end (a heel landing's roll-down)
     toe_roll: float = HUMAN_FOOT["toe_roll"]  # CarrySettings.toe_roll; with join 'mid_stance' the transitions' too
     pelvis_tilt: float = HUMAN_FOOT["pelvis_tilt"]  # deg, CarrySettings.pelvis_tilt (the carrying step's)
+    # The steps of the gait initiation into a mid-stance step: 3 ('start_mid3', people reach
+    # their steady speed within one to three) or 2 ('start_mid'); docs/findings/carrying.md,
+    # "A start of three steps". A heel-strike join starts in the thesis's two.
+    start_steps: int = START_STEPS
     # The walking phases' numerics (the carrying step's; the transitions take its model
     # options and objective terms on their own grid: transition.transition_numerics). The
     # lift and the unload keep the thesis's (LiftSettings).
@@ -108,14 +114,14 @@ class DeliverySettings:
     @classmethod
     def for_model(cls, model: str, **given) -> DeliverySettings:
         """The delivery of walking model `model` ('thesis', 'human': tasks.walking_model),
-        the fields `given` over the model's."""
-        return cls(**model_fields(model, given))
+        the fields `given` over the model's (the thesis's start: two steps)."""
+        return cls(**({"start_steps": 2} if model == "thesis" else {}) | model_fields(model, given))
 
     @property
     def start_kind(self) -> str:
         """The start transition: into a heel-landing step its first step lands on the heel too."""
         if self.join == "mid_stance":
-            return "start_mid"
+            return "start_mid3" if self.start_steps == 3 else "start_mid"
         return "start_heel" if self.landing == "heel" else "start"
 
     @property
@@ -151,6 +157,8 @@ class DeliverySettings:
             check_carry_height(skel, self.h2)
         if not isinstance(self.steps, int) or not 1 <= self.steps <= MAX_STEPS:
             raise UsageError(f"steps = {self.steps} is out of range; allowed: whole numbers 1..{MAX_STEPS}")
+        if self.start_steps not in START_STEP_CHOICES:
+            raise UsageError(f"start_steps = {self.start_steps!r} is not allowed; allowed: 2 or 3")
         self.lift().validate()
         self.carry().validate()
         self.unload().validate()
@@ -324,7 +332,7 @@ def start_guess(skel: Skeleton, p: CompiledPhase, params: dict) -> np.ndarray:
 def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -> tuple[PhaseOutcome, float]:
     """Transition 1, from the lift's final state to the carrying step's first state, and
     the shift (m) of the carrying frame (_carry_frame_shift) that its first step gives."""
-    if settings.start_kind == "start_mid":
+    if settings.start_kind in ("start_mid", "start_mid3"):
         return _start_into_mid_stance(skel, settings, lift, carry)
     L = carry.extra["step_length_m"]
     kind = settings.start_kind
@@ -346,16 +354,18 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     coarse grid first (_coarse_balanced)."""
     heel = replace(settings, join="heel_strike")
     L = mid.extra["step_length_m"]
+    kind = settings.start_kind
+    more = 1.0 if kind == "start_mid3" else 0.0  # its steps after the first, beyond the two-step start's
     params = deliver_mid.start_mid_params(start_params(skel, heel, lift, mid), mid,
-                                          _carry_frame_shift(skel, mid, 0.0))
-    pb = transition_of(skel, settings, "start_mid")
-    guess, first_solves = _coarse_balanced(skel, settings, "start_mid", pb, params,
-                                           lambda p: deliver_mid.start_mid_guess(skel, p, mid, params))
-    t1, x = _solve_transition(skel, settings, "start_mid", params, guess, "transition_1")
-    _note_first_solves(t1, first_solves, settings, "start_mid")
+                                          _carry_frame_shift(skel, mid, more))
+    pb = transition_of(skel, settings, kind)
+    guess_of = deliver_mid.start_mid3_guess if more else deliver_mid.start_mid_guess
+    guess, first_solves = _coarse_balanced(skel, settings, kind, pb, params, lambda p: guess_of(skel, p, mid, params))
+    t1, x = _solve_transition(skel, settings, kind, params, guess, "transition_1")
+    _note_first_solves(t1, first_solves, settings, kind)
     first = first_step(pb, x)
     t1.extra = {"first_step": first, "first_step_m": first * L}
-    return t1, _carry_frame_shift(skel, mid, first)
+    return t1, _carry_frame_shift(skel, mid, first + more)
 
 
 def _coarse_balanced(skel, settings, kind: str, fine: CompiledPhase, params: dict, guess_on):

@@ -1,8 +1,9 @@
 """The delivery's transitions around mid-stance carrying steps (DeliverySettings.join =
 'mid_stance'; issue 15, item 3): every walking join C2, the unload's start too.
 
-- The start ('start_mid', tasks.transition) runs from the lift's still end to the
-  mid-stance step's first state: u, u', u'' and the contact forces equal there.
+- The start ('start_mid3' of three steps, or 'start_mid' of two: DeliverySettings.start_steps;
+  tasks.transition) runs from the lift's still end to the mid-stance step's first state:
+  u, u', u'' and the contact forces equal there.
 - The stop ('stop_mid') starts in the mid-stance step's first state (u, u', u'' and forces),
   brakes on the left foot, sets the right beside it and ends still (u' = u'' = 0), both feet
   flat; the unload starts still on the stop's last forces (tasks.lift, start_forces).
@@ -30,6 +31,9 @@ from deliversim.tasks.problem import CompiledPhase
 from deliversim.tasks.refine import coarse_numerics
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
+    MID_INTERVALS,
+    START_MID3_INTERVALS,
+    START_MID3_RIGHT,
     START_MID_INTERVALS,
     START_MID_LEFT,
     STEP_INTERVALS,
@@ -61,17 +65,18 @@ def state_at(step: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray, np.n
 
 def _walk(step: PhaseOutcome, tau: np.ndarray, shift: float) -> tuple[np.ndarray, np.ndarray]:
     """The mid-stance step walked on: u (len(tau), 14) and the forces (len(tau), 12) at tau
-    (its knot intervals, 0-20: the step, then the next one mirrored), the pelvis and both
-    balls shift (m) ahead; the step's own frame at shift = 0."""
+    (its knot intervals from 0: the step, then the next ones, every other mirrored), the
+    pelvis and both balls shift (m) ahead; the step's own frame at shift = 0."""
     lay = step.problem.layout
     v = lay.unpack(step.extra["x"])
     L = step.extra["step_length_m"]
     tau = np.asarray(tau, float)
-    second = tau > STEP_INTERVALS
-    s = np.where(second, tau - STEP_INTERVALS, tau) / STEP_INTERVALS
+    n_step = np.maximum(np.ceil(tau / STEP_INTERVALS) - 1, 0).astype(int)  # which step: 0, 1, ...
+    second = n_step % 2 == 1  # the mirrored ones
+    s = (tau - n_step * STEP_INTERVALS) / STEP_INTERVALS
     u = basis(lay.n_ctrl, s)[0] @ v["C"]
     u[second] = u[second][:, list(MIRROR_U)]
-    u[:, [0, 6, 10]] += shift + L * second[:, None]
+    u[:, [0, 6, 10]] += shift + L * n_step[:, None]
     s_f = np.linspace(0.0, 1.0, lay.n_samples)
     F, Fm = np.asarray(v["F"]), mirror_forces(np.asarray(v["F"]))
     forces = np.stack([np.where(second, np.interp(s, s_f, Fm[:, j]), np.interp(s, s_f, F[:, j])) for j in range(12)], 1)
@@ -132,6 +137,41 @@ def start_mid_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, params: dict) ->
     return _joined(pb, START_MID_INTERVALS, START_MID_HEEL, first, walked, T, extra)
 
 
+# 'start_mid3' on the step's events: from the right's heel strike (16) as the step's from its
+# mirrored right heel strike (15) on.
+START_MID3_HEEL = 16
+START_MID3_EVENTS = (16, 18, 25, 27, 35, 37, 40)  # right heel, left lift-off, left heel, right lift-off, ...
+STEP3_EVENTS = (15, 17, 25, 27, 35, 37, 40)
+
+
+def start_mid3_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, params: dict) -> np.ndarray:
+    """A cold guess of 'start_mid3': as start_mid_guess, the right stepping first (its first
+    heel strike at START_MID3_HEEL), then the step walked on for three halves more."""
+    L = params["step_length"]
+    h = mid.result.duration / STEP_INTERVALS
+    shift = float(params["u1"][0] + FIRST_STEP_GUESS * L - state_at(mid, 0.0)[0][0]) - 4 * L
+
+    def walked(k):
+        return _walk(mid, np.interp(k, START_MID3_EVENTS, STEP3_EVENTS), shift)
+
+    T0 = START_MID3_HEEL * h
+    u_heel = walked(np.array([START_MID3_HEEL]))[0][0]
+    feet = {"r": (START_MID3_RIGHT[1][1] / START_MID3_HEEL, 1.0), "l": (None, None)}  # the right lifts at 8
+    first, extra = _kinematic_piece(skel, pb, np.asarray(params["u0"]), u_heel, np.asarray(params["du0"]),
+                                    walked_velocity(mid, STEP3_EVENTS[0]), feet, T0, 0, START_MID3_HEEL,
+                                    (FIRST_STEP_GUESS,))
+    T = T0 + (STEP3_EVENTS[-1] - STEP3_EVENTS[0]) * h
+    return _joined(pb, START_MID3_INTERVALS, START_MID3_HEEL, first, walked, T, extra)
+
+
+def walked_velocity(mid: PhaseOutcome, tau: float) -> np.ndarray:
+    """du/dt (14,) of the mid-stance step walked on at its knot interval tau (mirrored in
+    every other step)."""
+    n_step = max(int(np.ceil(tau / STEP_INTERVALS)) - 1, 0)
+    du = state_at(mid, (tau - n_step * STEP_INTERVALS) / STEP_INTERVALS)[1]
+    return du[list(MIRROR_U)] if n_step % 2 else du
+
+
 def stop_mid_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, u_stand: np.ndarray) -> np.ndarray:
     """A cold guess of 'stop_mid' on pb: the mid-stance step to the right's lift-off, then
     the kinematic guess (tasks.walking_guess) of the right's swing to the feet together
@@ -185,7 +225,7 @@ def problems(skel, settings) -> list[CompiledPhase]:
     c = settings.carry()
     return [
         mid_stance_problem(skel, c.numerics, c.rocker_end, c.toe_roll, np.radians(c.pelvis_tilt)),
-        *(transition_of(skel, settings, k) for k in ("start_mid", "stop_mid")),
+        *(transition_of(skel, settings, k) for k in (settings.start_kind, "stop_mid")),
     ]
 
 
@@ -205,7 +245,7 @@ def transition_of(skel, settings, kind: str, coarse: bool = False) -> CompiledPh
     off on the ball and roll down as the thesis's); coarse: on refine.coarse_numerics's
     grid, for a cold start's first solve."""
     num = transition_numerics(kind, settings.numerics)
-    mid = kind in ("start_mid", "stop_mid")
+    mid = kind in MID_INTERVALS
     # Their push-offs roll at most TRANSITION_TOE_ROLL: rolling over the double support the
     # start's push-off held the toes at their strength (docs/findings/carrying.md, "Rolling off
     # the toes through the double support").

@@ -34,14 +34,14 @@ def seed_problems(skel: Skeleton, numerics: dict | None = None) -> dict[str, Cal
         "carry": lambda: carry_problem(skel, num(carry_numerics())),
         "carry_mid": lambda: mid_stance_problem(skel, num(carry_numerics())),
     }
-    for kind in KINDS:
+    for kind in (k for k in KINDS if k != "start_mid3"):  # the three-step start: the human model's only
         out[f"transition_{kind}"] = lambda kind=kind: transition_problem(skel, num(transition_numerics(kind)), kind)
     # The human model's delivery (tasks.walking_model): its own step and mid-stance transitions.
     h = DeliverySettings.for_model("human")
     out["carry_mid_human"] = lambda: mid_stance_problem(skel, num(h.numerics), h.rocker_end, h.toe_roll,
                                                         np.radians(h.pelvis_tilt))
     roll = min(h.toe_roll, TRANSITION_TOE_ROLL)  # as the delivery's (deliver_mid.transition_of)
-    for kind in ("start_mid", "stop_mid"):
+    for kind in ("start_mid", "start_mid3", "stop_mid"):
         out[f"transition_{kind}_human"] = lambda kind=kind: transition_problem(
             skel, num(transition_numerics(kind, h.numerics)), kind, roll, h.rocker_end)
     return out

@@ -35,6 +35,7 @@ PARAM_SCALES = {"box_mass": 4.0, "duration": 0.1, "step_length": 0.05}  # kg, s,
 # The human stop's start state likewise (unscaled, its nearest seed could be one of another
 # box weight: docs/findings/seeds.md, "The stop's nearest seed").
 KIND_SCALES = {"transition_start_mid_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0},
+               "transition_start_mid3_human": {"du0": 10.0, "du1": 10.0, "ddu1": 100.0},
                "transition_stop_mid_human": {"du0": 10.0, "ddu0": 100.0}}
 # DELIVERSIM_SEEDS=0 turns the library off (every solve starts from the automatic guess).
 ENV_SWITCH = "DELIVERSIM_SEEDS"

@@ -10,6 +10,10 @@ left foot makes a first step of FIRST_STEP_BOUNDS carrying-step lengths, then th
 lands one carrying step ahead. It starts at the lift's final state and ends exactly at the
 carrying step's initial state (positions and velocities).
 
+'start_mid' and 'start_mid3' (into the mid-stance step, the human model's) end C2 in its first
+state: a gait initiation of two steps, the left first, or of three, the right first
+(DeliverySettings.start_steps; docs/findings/carrying.md, "A start of three steps").
+
 'stop' (carry -> standing), written for a right-leading state (mirror it for the other):
 the right foot stays flat; the left pushes off on its ball [0, 0.2], swings and lands
 beside the right one at s = 1, where the body is at rest holding the box (not still:
@@ -86,6 +90,18 @@ STEP_INTERVALS = 10  # the carrying step's knot intervals (carry_numerics: 13 co
 START_MID_LEFT = [(0, 6, "flat"), (6, 8, "pivot"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"),
                   (22, 27, "pivot"), (27, 30, "swing")]
 START_MID_RIGHT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 30, "flat")]
+# 'start_mid3': a gait initiation of three steps, people's (they reach their steady speed
+# within one to three: Breniere & Do 1986, Miller & Verstraete 1996), in knot intervals of 40:
+# 'start_mid' with the feet's roles swapped (the right steps first), then one step as the
+# carrying step's (12 intervals of stance, 8 of swing) before the join:
+#   right   flat [0, 6], on its ball to 8, swing, heel [16, 18], flat to 22, on its ball to 27, swing
+#           to 35, heel [35, 37], flat to 40
+#   left    flat [0, 16], on its ball to 18, swing, heel [25, 27], flat to 32, on its ball to 37, swing to 40
+START_MID3_INTERVALS = 40
+START_MID3_RIGHT = [(0, 6, "flat"), (6, 8, "pivot"), (8, 16, "swing"), (16, 18, "heel"), (18, 22, "flat"),
+                    (22, 27, "pivot"), (27, 35, "swing"), (35, 37, "heel"), (37, 40, "flat")]
+START_MID3_LEFT = [(0, 16, "flat"), (16, 18, "pivot"), (18, 25, "swing"), (25, 27, "heel"), (27, 32, "flat"),
+                   (32, 37, "pivot"), (37, 40, "swing")]
 # 'stop_mid' (from the mid-stance step's s = 0, the right foot flat, the left swinging), in
 # knot intervals of 23: the left lands ahead on its heel at a braking step (a design
 # variable, BRAKING_STEP_BOUNDS step lengths), the right pushes off, swings for 10 intervals
@@ -96,8 +112,19 @@ STOP_MID_INTERVALS = 23
 STOP_MID_LEFT = [(0, 5, "swing"), (5, 7, "heel"), (7, 23, "flat")]
 STOP_MID_RIGHT = [(0, 2, "flat"), (2, 7, "pivot"), (7, 17, "swing"), (17, 19, "heel"), (19, 23, "flat")]
 BRAKING_STEP_BOUNDS = (0.3, 1.3)
-KINDS = ("start", "start_heel", "start_mid", "stop", "stop_flat", "stop_mid")
+KINDS = ("start", "start_heel", "start_mid", "start_mid3", "stop", "stop_flat", "stop_mid")
 FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a first solve)
+
+
+MID_INTERVALS = {"start_mid": START_MID_INTERVALS, "start_mid3": START_MID3_INTERVALS, "stop_mid": STOP_MID_INTERVALS}
+
+
+def schedule_splits(leg: list) -> list[list]:
+    """A schedule split where each swing that lands in it begins: the foot's placements in
+    turn, each anchored where that swing lands (the first where the foot stands; a last swing
+    under way at the phase's end goes with the placement it leaves)."""
+    cuts = [i for i, (_, _, mode) in enumerate(leg) if mode == "swing" and 0 < i < len(leg) - 1]
+    return [leg[a:b] for a, b in zip([0, *cuts], [*cuts, len(leg)], strict=True)]
 
 
 def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
@@ -121,8 +148,8 @@ def transition_numerics(kind: str, walking: Numerics | None = None) -> Numerics:
         base = replace(walking, n_ctrl=base.n_ctrl, n_samples=base.n_samples, force_rate=k * walking.force_rate,
                        foot_force_rate=k * walking.foot_force_rate, torque_rate=base.torque_rate)
     num = replace(base, max_iter=1500, seeded_mumps_pivot_order=AMD)
-    if kind in ("start_mid", "stop_mid"):
-        n_int = START_MID_INTERVALS if kind == "start_mid" else STOP_MID_INTERVALS
+    if kind in MID_INTERVALS:
+        n_int = MID_INTERVALS[kind]
         return replace(num, n_ctrl=n_int + 3, n_samples=4 * n_int + 1)
     return replace(num, n_ctrl=23, n_samples=START_SAMPLES) if kind.startswith("start") else num
 
@@ -134,7 +161,7 @@ def transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll: 
     rocker_end): in the mid-stance kinds every push-off ends rolling off the toes' tip for
     toe_roll and every heel landing rolls down for rocker_end, as the step's (0 and
     HEEL_ROCKER_END: the schedules as written; the other kinds have neither)."""
-    if (toe_roll or rocker_end != HEEL_ROCKER_END) and kind not in ("start_mid", "stop_mid"):
+    if (toe_roll or rocker_end != HEEL_ROCKER_END) and kind not in MID_INTERVALS:
         raise ValueError(f"the toe roll and the heel's roll-down are built into the mid-stance transitions only, "
                          f"not {kind!r}")
     return _transition_problem(skel, numerics, kind, float(toe_roll), float(rocker_end))
@@ -208,6 +235,32 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         right = apply_schedule(pb, "r", r_first, u0p[6]) | apply_schedule(pb, "r", r_then, u1p[6])
         # C2 into the mid-stance step: u, u', u'' (all but the pelvis's, which follow from the
         # root equations) and the forces equal to the step's at s = 0.
+        boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
+        boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
+        body = list(range(3, 14))
+        dd1 = end_second_derivatives(pb)[1]
+        boundary_equal(pb, "end_state_qdd", (dd1 - pb.T**2 * ddu1p)[body], [end_entries(n, j, "dd1") for j in body])
+        pb.forces_at("end_forces", pb.param("F1", 12), "end")
+    elif kind == "start_mid3":
+        u1p, du1p, ddu1p = pb.param("u1", 14), pb.param("du1", 14), pb.param("ddu1", 14)
+        L = pb.param("step_length")
+        k = first_step_index(pb)
+        pb.lbx[k], pb.ubx[k] = FIRST_STEP_BOUNDS
+        ahead = ca.DM.zeros(14)
+        ahead[[0, 6, 10]] = 1.0
+        u1p = u1p + pb.extra[3] * L * ahead
+        right_parts, left_parts = (schedule_splits(in_fractions(rolled(leg, toe_roll, rocker_end),
+                                                                START_MID3_INTERVALS))
+                                   for leg in (START_MID3_RIGHT, START_MID3_LEFT))
+        # The right stands, lands two steps behind the step's right ball, then on it; the left
+        # stands, lands one step behind it and swings on into the mid-stance step (JOIN_SWING).
+        r_at = [u0p[6], u1p[6] - 2 * L, u1p[6]]
+        right = np.zeros((pb.layout.n_samples, 3), dtype=bool)
+        for part, y in zip(right_parts, r_at, strict=True):
+            right = right | apply_schedule(pb, "r", part, y)
+        l_first, l_then = left_parts
+        left = apply_schedule(pb, "l", l_first, u0p[10]) | apply_schedule(pb, "l", l_then, u1p[6] - L,
+                                                                          joined=(None, JOIN_SWING[1] * STEP_INTERVALS))
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
         body = list(range(3, 14))
