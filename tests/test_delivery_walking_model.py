@@ -263,10 +263,12 @@ def test_every_walking_phase_moves_at_normal_walking_s_speeds(item4_deliveries, 
 
 
 # Item 4's force shape, missed (issue 15): every stance was double-humped before the heel pad
-# (fifth session), which flattened two landings' first hump.
-MISSED = {(80.0, 1.4): "issue 15: the 1.4 m/s start's last push-off peaks at 1.65 weights",
-          (80.0, 1.0): "issue 15: at 1.0 m/s the stance from the start into the step has no loading peak",
-          (160.0, 1.2): "issue 15: the 160 N stance from the step into the stop has no loading peak"}
+# (fifth session), which flattened two landings' first hump; the three-step start (sixth) took
+# the 1.4 m/s start's last push-off from 1.65 to 1.44 weights and gave the 1.0 m/s start into
+# the step its loading peak, but its first stance, at 0.5-0.8 m/s, has humps 4.5 % apart.
+MISSED = {(80.0, 1.4): "issue 15: the 1.4 m/s start's last push-off peaks at 1.44 weights",
+          (80.0, 1.0): "issue 15: at 1.0 m/s the start's first stance has humps 4.5 % of a weight apart (5 % counted)",
+          (160.0, 1.2): "issue 15: the 160 N stance from the step into the stop has no push-off peak"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(
@@ -274,8 +276,8 @@ MISSED = {(80.0, 1.4): "issue 15: the 1.4 m/s start's last push-off peaks at 1.6
 def test_every_walking_stance_is_double_humped_within_1_4_weights(item4_deliveries, case):
     """Item 4's forces at the four cases: every stance touching a walking phase peaks within
     1.4 body-plus-box weights with exactly three extrema, two humps and a trough (missed in the
-    1.4 m/s start, docs/findings/carrying.md, "The 1.4 m/s start's last push-off, diagnosed",
-    and in two stances that cross a join at 1.0 m/s and 160 N, "The heel pad")."""
+    1.4 m/s start and the 1.0 m/s start's first stance, docs/findings/carrying.md, "A start of
+    three steps", and in the 160 N stance into the stop, "The heel pad")."""
     from deliversim.tasks.gait_measures import walking_table
 
     for phase, t in walking_table(item4_deliveries[case].dense_motion()).items():
