@@ -311,11 +311,11 @@ def test_the_feet_force_rate_charges_each_foot_s_resultant(skeleton):
     assert expected > 0 and got == pytest.approx(expected, rel=1e-9)
 
 
-@pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 1), ("transition_1", "r", 2),
+@pytest.mark.parametrize(("phase", "side", "n_tips"), [("transition_1", "l", 2), ("transition_1", "r", 2),
                                                         ("transition_2", "r", 1)])
 def test_the_transitions_push_off_over_the_resting_toe_tip(human_delivery, phase, side, n_tips):
-    """In every tip interval of the mid-stance transitions (START_MID3_RIGHT's two push-offs,
-    START_MID3_LEFT's and STOP_MID_RIGHT's one; TRANSITION_TOE_ROLL, one knot interval) the
+    """In every tip interval of the mid-stance transitions (START_MID3_RIGHT's and
+    START_MID3_LEFT's two push-offs each, STOP_MID_RIGHT's one; TRANSITION_TOE_ROLL, one knot interval) the
     toe tip rests within the heel pad's give
     between the samples too, only the tip is loaded, and the ball rises off the floor."""
     from deliversim.dynamics.functions import CONTACT_KEYS
@@ -392,25 +392,27 @@ def test_the_human_stop_starts_between_the_seeds_from_a_blend(skeleton, monkeypa
 
 
 def test_a_seed_in_another_basin_gives_way_to_the_next_nearest(skeleton, monkeypatch):
-    """seeds.NEXT_SEEDS: at 120 N, 1.35 m/s the human stop's nearest seed (120 N, 1.4 m/s) is
-    the slowest way in (99 iterations; 1500 before the heel pad, the toes' strength active
-    there, not here); the seeded start stops at its cap (SEEDED_MAX_ITER, or the problem's
-    max_iter: 60 here) and the next nearest seed converges to the optimum that each of the
-    six nearest seeds reaches alone (0.38974; scratch-measured, docs/findings/seeds.md)."""
+    """seeds.NEXT_SEEDS: at 120 N, 1.35 m/s the human stop's nearest seed (120 N, 1.4 m/s) takes
+    42 iterations (99 with the seeds before December 24's sixth session, 1500 before the heel
+    pad), the next nearest (120 N, 1.3) 30; with the cap (SEEDED_MAX_ITER, or the problem's
+    max_iter) at 35 the seeded start stops there and the next nearest converges to the optimum
+    that each of the six nearest seeds reaches alone (0.38974; scratch-measured,
+    docs/findings/seeds.md)."""
     from deliversim.tasks import deliver_mid, seeds
     from deliversim.tasks.carry_midstance import solve_step
     from deliversim.tasks.deliver_mid import TRANSITION_TOE_ROLL
 
     s = DeliverySettings(weight=120.0, speed=1.35)
     params = deliver_mid.stop_mid_params(solve_step(skeleton, s.carry()), s.weight / skeleton.gravity)
-    num = replace(transition_numerics("stop_mid", s.numerics), max_iter=60)
+    num = replace(transition_numerics("stop_mid", s.numerics), max_iter=35)
     pb = transition_problem(skeleton, num, "stop_mid", min(s.toe_roll, TRANSITION_TOE_ROLL), s.rocker_end)
     kind = "transition_stop_mid_human"
     monkeypatch.setattr(seeds, "NEAREST_ONLY", (kind,))  # from the nearest seed, not the blend
     assert seeds.nearest(kind, pb, params).name == f"{kind}__120N_1.4"
     r = seeds.solve_from_seed_or_guess(kind, pb, params, lambda: None)
     assert r.success and r.start.startswith(f"seed {kind}__") and r.start.endswith("(the nearest failed)"), r.start
-    assert 60 < r.iterations <= 60 + 60, r.iterations
+    assert r.start == f"seed {kind}__120N_1.3 (the nearest failed)", r.start
+    assert 35 < r.iterations <= 35 + 35, r.iterations
     assert r.objective == pytest.approx(0.38974, rel=1e-4)
 
 
