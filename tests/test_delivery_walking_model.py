@@ -536,3 +536,27 @@ def test_the_human_start_steps_right_left_right_a_step_apart(human_delivery, ske
     d = human_delivery.dense_motion()
     steps = DeliverySettings.for_model("human").steps
     assert d.q[-1, 0] - d.q[0, 0] == pytest.approx((first + 2 + steps + braking) * L, abs=0.1)
+
+
+def test_the_three_step_start_s_cold_guess_runs_from_the_lift_into_the_step(human_delivery, skeleton):
+    """Without seeds the three-step start begins from deliver_mid.start_mid_guess: at the lift's
+    rest, ending in the step's first state (the first step FIRST_STEP_GUESS), the right ball on
+    the floor over the first six knot intervals (its heel rises in the guess already)."""
+    from deliversim.motion.bspline import basis
+    from deliversim.tasks import deliver_mid
+    from deliversim.tasks.deliver import _carry_frame_shift, start_params
+    from deliversim.tasks.transition import FIRST_STEP_GUESS
+
+    s = DeliverySettings.for_model("human")
+    lift, mid = human_delivery.phases["lift"], human_delivery.phases["carry"]
+    params = deliver_mid.start_mid_params(start_params(skeleton, replace(s, join="heel_strike"), lift, mid), mid,
+                                          _carry_frame_shift(skeleton, mid, 1.0))
+    pb = transition_of(skeleton, s, "start_mid3")
+    C = pb.layout.unpack(deliver_mid.start_mid_guess(skeleton, pb, mid, params, "start_mid3"))["C"]
+    k = np.linspace(0.0, 1.0, 201)
+    u = basis(pb.layout.n_ctrl, k)[0] @ C
+    end = np.array(params["u1"], float)
+    end[[0, 6, 10]] += FIRST_STEP_GUESS * params["step_length"]
+    np.testing.assert_allclose(u[0], params["u0"], atol=2e-3)
+    np.testing.assert_allclose(u[-1], end, atol=2e-3)
+    assert np.abs(u[k <= START_MID3_RIGHT[0][1] / START_MID3_INTERVALS][:, 7]).max() < 5e-3

@@ -127,8 +127,8 @@ def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lif
 
 
 @pytest.mark.parametrize("delivery", [pytest.param("human", marks=pytest.mark.xfail(
-    strict=True, reason="issue 15: the start's left toes at 0.904 of their strength (the toe tip's 10 cm lever "
-    "carries its last push-off)")), "thesis", "thesis_mid_stance"], indirect=True)
+    strict=True, reason="issue 15: the start's left toes at 0.936 of their strength (the toe tip's 10 cm lever "
+    "carries its push-off)")), "thesis", "thesis_mid_stance"], indirect=True)
 def test_every_walking_joint_keeps_a_tenth_of_its_strength_in_reserve(dense):
     """The margin of item 6 on the default delivery's dense output: every joint below 0.9 of
     its strength in the walking phases (0.83 before the human model rolled its steps off the

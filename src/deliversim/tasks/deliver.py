@@ -359,8 +359,8 @@ def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome
     params = deliver_mid.start_mid_params(start_params(skel, heel, lift, mid), mid,
                                           _carry_frame_shift(skel, mid, more))
     pb = transition_of(skel, settings, kind)
-    guess_of = deliver_mid.start_mid3_guess if more else deliver_mid.start_mid_guess
-    guess, first_solves = _coarse_balanced(skel, settings, kind, pb, params, lambda p: guess_of(skel, p, mid, params))
+    guess, first_solves = _coarse_balanced(skel, settings, kind, pb, params,
+                                           lambda p: deliver_mid.start_mid_guess(skel, p, mid, params, kind))
     t1, x = _solve_transition(skel, settings, kind, params, guess, "transition_1")
     _note_first_solves(t1, first_solves, settings, kind)
     first = first_step(pb, x)

@@ -24,7 +24,6 @@ import numpy as np
 
 from deliversim.motion.bspline import basis, fit
 from deliversim.tasks.carry import HEEL_ROCKER_END
-from deliversim.tasks.carry_midstance import HALF
 from deliversim.tasks.gait import MIRROR_U, mirror_forces
 from deliversim.tasks.lift import PhaseOutcome
 from deliversim.tasks.problem import CompiledPhase
@@ -32,9 +31,7 @@ from deliversim.tasks.refine import coarse_numerics
 from deliversim.tasks.transition import (
     FIRST_STEP_GUESS,
     MID_INTERVALS,
-    START_MID3_INTERVALS,
     START_MID3_RIGHT,
-    START_MID_INTERVALS,
     START_MID_LEFT,
     STEP_INTERVALS,
     STOP_MID_INTERVALS,
@@ -45,11 +42,13 @@ from deliversim.tasks.transition import (
 )
 from deliversim.tasks.walking_guess import walking_guess
 
-# 'start_mid' on the step's events: from the left's heel strike (16) its knot intervals copy
-# the step's (its second half, then the mirrored step), warped event to event.
-START_MID_HEEL = 16
-START_MID_EVENTS = (16, 18, 25, 27, 30)  # left heel strike, right lift-off, right heel, left lift-off, end
-STEP_EVENTS = (5, 7, 15, 17, 20)  # the same events in the step's intervals (the next step mirrored)
+# The starts on the step's events: kind -> (their events in knot intervals from the first heel
+# strike, the same events in the step's (the next steps mirrored in turn), the foot that steps
+# first, its schedule). 'start_mid': the left's heel strike, the right's lift-off and heel
+# strike, the left's lift-off, the end; 'start_mid3': the right's heel strike at 16 as the
+# step's mirrored right heel strike at 15, then on to the end.
+START_GUESS_EVENTS = {"start_mid": ((16, 18, 25, 27, 30), (5, 7, 15, 17, 20), "l", START_MID_LEFT),
+                      "start_mid3": ((16, 18, 25, 27, 35, 37, 40), (15, 17, 25, 27, 35, 37, 40), "r", START_MID3_RIGHT)}
 
 
 def state_at(step: PhaseOutcome, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -116,52 +115,30 @@ def _kinematic_piece(skel, pb: CompiledPhase, u0, u1, du0, du1, feet: dict, T: f
     return piece, np.asarray(v["extra"])
 
 
-def start_mid_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, params: dict) -> np.ndarray:
-    """A cold guess of 'start_mid' on pb (its parameters params): the kinematic guess
-    (tasks.walking_guess) from the lift's rest to the left's heel strike at START_MID_HEEL,
-    the first step FIRST_STEP_GUESS, then the mid-stance step walked on (its second half and
-    the next, mirrored), warped event to event onto the start's knot intervals."""
+def start_mid_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, params: dict, kind: str = "start_mid") -> np.ndarray:
+    """A cold guess of start `kind` ('start_mid', 'start_mid3') on pb (its parameters params):
+    the kinematic guess (tasks.walking_guess) from the lift's rest to the first foot's heel
+    strike, the first step FIRST_STEP_GUESS, then the mid-stance step walked on (the next steps
+    mirrored in turn), warped event to event onto the start's knot intervals
+    (START_GUESS_EVENTS)."""
+    events, step_events, side, leg = START_GUESS_EVENTS[kind]
+    heel = events[0]
     L = params["step_length"]
     h = mid.result.duration / STEP_INTERVALS
-    shift = float(params["u1"][0] + FIRST_STEP_GUESS * L - state_at(mid, 0.0)[0][0]) - 2 * L
+    walked_steps = step_events[-1] / STEP_INTERVALS  # steps the walked motion covers to the end
+    shift = float(params["u1"][0] + FIRST_STEP_GUESS * L - state_at(mid, 0.0)[0][0]) - walked_steps * L
 
     def walked(k):
-        return _walk(mid, np.interp(k, START_MID_EVENTS, STEP_EVENTS), shift)
+        return _walk(mid, np.interp(k, events, step_events), shift)
 
-    T0 = START_MID_HEEL * h
-    u_heel = walked(np.array([START_MID_HEEL]))[0][0]
-    feet = {"l": (START_MID_LEFT[1][1] / START_MID_HEEL, 1.0), "r": (None, None)}  # the left lifts at 8
+    T0 = heel * h
+    u_heel = walked(np.array([heel]))[0][0]
+    other = "r" if side == "l" else "l"
+    feet = {side: (leg[1][1] / heel, 1.0), other: (None, None)}  # the first foot lifts at 8
     first, extra = _kinematic_piece(skel, pb, np.asarray(params["u0"]), u_heel, np.asarray(params["du0"]),
-                                    state_at(mid, HALF)[1], feet, T0, 0, START_MID_HEEL, (FIRST_STEP_GUESS,))
-    T = T0 + (STEP_EVENTS[-1] - STEP_EVENTS[0]) * h
-    return _joined(pb, START_MID_INTERVALS, START_MID_HEEL, first, walked, T, extra)
-
-
-# 'start_mid3' on the step's events: from the right's heel strike (16) as the step's from its
-# mirrored right heel strike (15) on.
-START_MID3_HEEL = 16
-START_MID3_EVENTS = (16, 18, 25, 27, 35, 37, 40)  # right heel, left lift-off, left heel, right lift-off, ...
-STEP3_EVENTS = (15, 17, 25, 27, 35, 37, 40)
-
-
-def start_mid3_guess(skel, pb: CompiledPhase, mid: PhaseOutcome, params: dict) -> np.ndarray:
-    """A cold guess of 'start_mid3': as start_mid_guess, the right stepping first (its first
-    heel strike at START_MID3_HEEL), then the step walked on for three halves more."""
-    L = params["step_length"]
-    h = mid.result.duration / STEP_INTERVALS
-    shift = float(params["u1"][0] + FIRST_STEP_GUESS * L - state_at(mid, 0.0)[0][0]) - 4 * L
-
-    def walked(k):
-        return _walk(mid, np.interp(k, START_MID3_EVENTS, STEP3_EVENTS), shift)
-
-    T0 = START_MID3_HEEL * h
-    u_heel = walked(np.array([START_MID3_HEEL]))[0][0]
-    feet = {"r": (START_MID3_RIGHT[1][1] / START_MID3_HEEL, 1.0), "l": (None, None)}  # the right lifts at 8
-    first, extra = _kinematic_piece(skel, pb, np.asarray(params["u0"]), u_heel, np.asarray(params["du0"]),
-                                    walked_velocity(mid, STEP3_EVENTS[0]), feet, T0, 0, START_MID3_HEEL,
-                                    (FIRST_STEP_GUESS,))
-    T = T0 + (STEP3_EVENTS[-1] - STEP3_EVENTS[0]) * h
-    return _joined(pb, START_MID3_INTERVALS, START_MID3_HEEL, first, walked, T, extra)
+                                    walked_velocity(mid, step_events[0]), feet, T0, 0, heel, (FIRST_STEP_GUESS,))
+    T = T0 + (step_events[-1] - step_events[0]) * h
+    return _joined(pb, MID_INTERVALS[kind], heel, first, walked, T, extra)
 
 
 def walked_velocity(mid: PhaseOutcome, tau: float) -> np.ndarray:

@@ -117,6 +117,11 @@ FIRST_STEP_GUESS = 0.8  # where the automatic guess puts it (and holds it for a 
 
 
 MID_INTERVALS = {"start_mid": START_MID_INTERVALS, "start_mid3": START_MID3_INTERVALS, "stop_mid": STOP_MID_INTERVALS}
+# The starts into the mid-stance step: knot intervals, each leg's schedule (in the order they are
+# imposed) and where its landings are, in step lengths behind the step's right ball.
+MID_STARTS = {"start_mid": (START_MID_INTERVALS, {"l": START_MID_LEFT, "r": START_MID_RIGHT}, {"l": [1], "r": [0]}),
+              "start_mid3": (START_MID3_INTERVALS, {"r": START_MID3_RIGHT, "l": START_MID3_LEFT},
+                             {"r": [2, 0], "l": [1]})}
 
 
 def schedule_splits(leg: list) -> list[list]:
@@ -218,7 +223,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         )
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
-    elif kind == "start_mid":
+    elif kind in MID_STARTS:
         u1p, du1p, ddu1p = pb.param("u1", 14), pb.param("du1", 14), pb.param("ddu1", 14)
         L = pb.param("step_length")
         k = first_step_index(pb)
@@ -226,41 +231,21 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         ahead = ca.DM.zeros(14)
         ahead[[0, 6, 10]] = 1.0
         u1p = u1p + pb.extra[3] * L * ahead
-        left_, right_ = (in_fractions(rolled(leg, toe_roll, rocker_end), START_MID_INTERVALS)
-                         for leg in (START_MID_LEFT, START_MID_RIGHT))
-        (l_first, l_then), (r_first, r_then) = first_swing(left_), first_swing(right_)
-        # The left's last swing goes on into the mid-stance step until it lands (JOIN_SWING).
-        left = apply_schedule(pb, "l", l_first, u0p[10]) | apply_schedule(pb, "l", l_then, u1p[6] - L,
-                                                                          joined=(None, JOIN_SWING[1] * STEP_INTERVALS))
-        right = apply_schedule(pb, "r", r_first, u0p[6]) | apply_schedule(pb, "r", r_then, u1p[6])
+        n_int, legs, behind = MID_STARTS[kind]
+        feet = {}
+        for side, leg in legs.items():
+            # Each foot stands where it stood, then lands `behind` steps behind the step's right
+            # ball in turn; the left's last swing goes on into the mid-stance step (JOIN_SWING).
+            parts = schedule_splits(in_fractions(rolled(leg, toe_roll, rocker_end), n_int))
+            at = [u0p[6 if side == "r" else 10], *(u1p[6] - b * L for b in behind[side])]
+            feet[side] = np.zeros((pb.layout.n_samples, 3), dtype=bool)
+            for i, (part, y) in enumerate(zip(parts, at, strict=True)):
+                on = i == len(parts) - 1 and part[-1][2] == "swing"
+                feet[side] = feet[side] | apply_schedule(pb, side, part, y,
+                                                         joined=(None, JOIN_SWING[1] * STEP_INTERVALS if on else None))
+        left, right = feet["l"], feet["r"]
         # C2 into the mid-stance step: u, u', u'' (all but the pelvis's, which follow from the
         # root equations) and the forces equal to the step's at s = 0.
-        boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
-        boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
-        body = list(range(3, 14))
-        dd1 = end_second_derivatives(pb)[1]
-        boundary_equal(pb, "end_state_qdd", (dd1 - pb.T**2 * ddu1p)[body], [end_entries(n, j, "dd1") for j in body])
-        pb.forces_at("end_forces", pb.param("F1", 12), "end")
-    elif kind == "start_mid3":
-        u1p, du1p, ddu1p = pb.param("u1", 14), pb.param("du1", 14), pb.param("ddu1", 14)
-        L = pb.param("step_length")
-        k = first_step_index(pb)
-        pb.lbx[k], pb.ubx[k] = FIRST_STEP_BOUNDS
-        ahead = ca.DM.zeros(14)
-        ahead[[0, 6, 10]] = 1.0
-        u1p = u1p + pb.extra[3] * L * ahead
-        right_parts, left_parts = (schedule_splits(in_fractions(rolled(leg, toe_roll, rocker_end),
-                                                                START_MID3_INTERVALS))
-                                   for leg in (START_MID3_RIGHT, START_MID3_LEFT))
-        # The right stands, lands two steps behind the step's right ball, then on it; the left
-        # stands, lands one step behind it and swings on into the mid-stance step (JOIN_SWING).
-        r_at = [u0p[6], u1p[6] - 2 * L, u1p[6]]
-        right = np.zeros((pb.layout.n_samples, 3), dtype=bool)
-        for part, y in zip(right_parts, r_at, strict=True):
-            right = right | apply_schedule(pb, "r", part, y)
-        l_first, l_then = left_parts
-        left = apply_schedule(pb, "l", l_first, u0p[10]) | apply_schedule(pb, "l", l_then, u1p[6] - L,
-                                                                          joined=(None, JOIN_SWING[1] * STEP_INTERVALS))
         boundary_equal(pb, "end_state_q", u1 - u1p, rows("q1"))
         boundary_equal(pb, "end_state_qd", d1 - pb.T * du1p, rows("d1"))
         body = list(range(3, 14))
