@@ -349,7 +349,7 @@ def _start_transition(skel, settings, lift: PhaseOutcome, carry: PhaseOutcome) -
 
 
 def _start_into_mid_stance(skel, settings, lift: PhaseOutcome, mid: PhaseOutcome) -> tuple[PhaseOutcome, float]:
-    """Transition 1 into the mid-stance step ('start_mid', C2 at both ends): from the seeds,
+    """Transition 1 into the mid-stance step ('start_mid3' or 'start_mid', C2 at both ends): from the seeds,
     else from the kinematic guess into the step (deliver_mid.start_mid_guess), solved on the
     coarse grid first (_coarse_balanced)."""
     heel = replace(settings, join="heel_strike")
