@@ -15,6 +15,7 @@ from deliversim.cli_errors import UsageError
 from deliversim.tasks.carry import carry_numerics, human_numerics
 from deliversim.tasks.deliver import DeliverySettings, transition_of
 from deliversim.tasks.transition import (
+    C_DISCOMFORT,
     START_MID3_INTERVALS,
     START_MID3_LEFT,
     START_MID3_RIGHT,
@@ -100,6 +101,28 @@ def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
         human = transition_numerics(kind, human_numerics())
         assert human.torque_rate == base.torque_rate
         assert (human.force_rate, human.foot_force_rate) == pytest.approx((1e-4, 2e-3), rel=1e-12)
+        # c_j of eq 6.1: the thesis model's 1, the human model's 0.4.
+        assert (num.transition_discomfort, human.transition_discomfort) == (C_DISCOMFORT, 0.4) == (1.0, 0.4)
+
+
+def test_the_transitions_discomfort_weighs_the_joints_discomfort(skeleton):
+    """Numerics.transition_discomfort is c_j of eq 6.1: the stop's objective at one point
+    grows by c_j times the same discomfort (the effort and the rest unchanged), so that
+    (f(1) - f(0.4)) / (f(0.4) - f(0)) = 0.6 / 0.4."""
+    import casadi as ca
+
+    from deliversim.tasks import seeds
+
+    s = DeliverySettings.for_model("human")
+    f = {}
+    for c in (0.0, 0.4, 1.0):
+        pb = transition_of(skeleton, replace(s, numerics=replace(s.numerics, transition_discomfort=c)), "stop_mid")
+        f[c] = ca.Function("f", [pb.nlp["x"], pb.nlp["p"]], [pb.nlp["f"]])
+    seed = seeds.library("transition_stop_mid_human")[0]
+    values = {c: float(fn(seed.x, seed.params)) for c, fn in f.items()}
+    d = values[0.4] - values[0.0]
+    assert d > 1e-3 * values[0.0]
+    assert (values[1.0] - values[0.4]) / d == pytest.approx(1.5, rel=1e-9)
 
 
 def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):
@@ -263,12 +286,10 @@ def test_every_walking_phase_moves_at_normal_walking_s_speeds(item4_deliveries, 
 
 
 # Item 4's force shape, missed (issue 15): every stance was double-humped before the heel pad
-# (fifth session), which flattened two landings' first hump; the three-step start (sixth) took
-# the 1.4 m/s start's last push-off from 1.65 to 1.44 weights and gave the 1.0 m/s start into
-# the step its loading peak, but its first stance, at 0.5-0.8 m/s, has humps 4.5 % apart.
-MISSED = {(80.0, 1.4): "issue 15: the 1.4 m/s start's last push-off peaks at 1.44 weights",
-          (80.0, 1.0): "issue 15: at 1.0 m/s the start's first stance has humps 4.5 % of a weight apart (5 % counted)",
-          (160.0, 1.2): "issue 15: the 160 N stance from the step into the stop has no push-off peak"}
+# (fifth session), which flattened the 160 N stance into the stop's push-off; the three-step start
+# (sixth) and the transitions' discomfort weight and first step (seventh) took the 1.4 m/s start's
+# last push-off to 1.37 weights and gave the 1.0 m/s start's first stance its loading peak.
+MISSED = {(160.0, 1.2): "issue 15: the 160 N stance from the step into the stop has no push-off peak"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(
@@ -276,8 +297,7 @@ MISSED = {(80.0, 1.4): "issue 15: the 1.4 m/s start's last push-off peaks at 1.4
 def test_every_walking_stance_is_double_humped_within_1_4_weights(item4_deliveries, case):
     """Item 4's forces at the four cases: every stance touching a walking phase peaks within
     1.4 body-plus-box weights with exactly three extrema, two humps and a trough (missed in the
-    1.4 m/s start and the 1.0 m/s start's first stance, docs/findings/carrying.md, "A start of
-    three steps", and in the 160 N stance into the stop, "The heel pad")."""
+    160 N stance into the stop, docs/findings/carrying.md, "The heel pad")."""
     from deliversim.tasks.gait_measures import walking_table
 
     for phase, t in walking_table(item4_deliveries[case].dense_motion()).items():
@@ -503,18 +523,18 @@ def test_the_human_start_is_three_steps_and_two_stay_selectable(skeleton, tmp_pa
 
 def test_the_human_start_steps_right_left_right_a_step_apart(human_delivery, skeleton):
     """The three-step start in the default delivery: the right foot's first step is first_step
-    step lengths (a design variable within FIRST_STEP_BOUNDS), then the left lands one step
+    step lengths (a design variable within START_MID3_FIRST_STEP_BOUNDS), then the left lands one step
     length past it and the right one more, where the carrying step's right ball rests; each
     foot stays put while flat. The whole delivery walks first_step + 2 + its carrying steps +
     the stop's braking step, in step lengths."""
     from deliversim.dynamics.functions import dynamics_functions
     from deliversim.dynamics.numeric import point_kinematics
-    from deliversim.tasks.transition import FIRST_STEP_BOUNDS
+    from deliversim.tasks.transition import START_MID3_FIRST_STEP_BOUNDS as BOUNDS
 
     t1 = human_delivery.phases["transition_1"]
     m, L = t1.motion, human_delivery.phases["carry"].extra["step_length_m"]
     first = t1.extra["first_step"]
-    assert FIRST_STEP_BOUNDS[0] - 1e-9 <= first <= FIRST_STEP_BOUNDS[1] + 1e-9
+    assert BOUNDS[0] - 1e-9 <= first <= BOUNDS[1] + 1e-9
     fns = dynamics_functions(skeleton)
     pos = point_kinematics(skeleton, m.q)[0]
     ball = {side: pos[:, fns.point_index(f"ball_{side}")] for side in "rl"}

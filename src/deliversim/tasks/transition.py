@@ -61,7 +61,9 @@ from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.settings import Numerics
 
 C_EFFORT = 1.0  # c_e of eq 6.1 (the thesis gives no value)
-C_DISCOMFORT = 1.0  # c_j of eq 6.1 (0.1 flings the legs and the arm: docs/findings/transitions.md)
+# c_j of eq 6.1, Numerics.transition_discomfort's default, the thesis model's (0.1 flings the
+# legs and the arm: docs/findings/transitions.md; the human model's 0.4).
+C_DISCOMFORT = 1.0
 START_SAMPLES = 81  # four per knot interval of the start's 20, as in the carrying step
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
 # The start's two steps, in fractions of the transition (on knots: 20 intervals):
@@ -73,6 +75,11 @@ START_RIGHT = (0.6, 0.7)  # right rises on its ball, lifts
 # The left foot's first step, in carrying-step lengths: a design variable within these bounds
 # (the extra after the box's three; the walk after it moves with it). docs/findings/transitions.md
 FIRST_STEP_BOUNDS = (0.6, 1.0)
+# The three-step start's ('start_mid3', the human model's): people's first steps are about as long
+# as their steady ones, the speed growing with the cadence (docs/findings/carrying.md, "The
+# transitions' discomfort weight and the first step"); at 0.6 the 1.0 m/s start's first stance
+# landed too slowly for a loading peak.
+START_MID3_FIRST_STEP_BOUNDS = (0.7, 1.0)
 # m, the hand's highest height above the pelvis point in a transition: the carrying step's
 # (or the start's, if higher: box_ceiling); without it the box swings overhead above 1.3 m/s.
 BOX_CEILING = BOX_OFFSET_BOUNDS["h"][1] + BOX_BAND
@@ -227,7 +234,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
         u1p, du1p, ddu1p = pb.param("u1", 14), pb.param("du1", 14), pb.param("ddu1", 14)
         L = pb.param("step_length")
         k = first_step_index(pb)
-        pb.lbx[k], pb.ubx[k] = FIRST_STEP_BOUNDS
+        pb.lbx[k], pb.ubx[k] = START_MID3_FIRST_STEP_BOUNDS if kind == "start_mid3" else FIRST_STEP_BOUNDS
         ahead = ca.DM.zeros(14)
         ahead[[0, 6, 10]] = 1.0
         u1p = u1p + pb.extra[3] * L * ahead
@@ -294,7 +301,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
     pb.constrain("box_ceiling", rel - pb.param("box_ceiling"), -np.inf, 0.0)
     q_hat = 0.5 * (pb.q[0, :] + pb.q[-1, :]).T
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
-    pb.add_objective(C_DISCOMFORT * discomfort(pb, q_hat, ACTUATED_DOFS))
+    pb.add_objective(numerics.transition_discomfort * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
 
 
