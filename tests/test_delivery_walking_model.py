@@ -102,27 +102,29 @@ def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
         assert human.torque_rate == base.torque_rate
         assert (human.force_rate, human.foot_force_rate) == pytest.approx((1e-4, 2e-3), rel=1e-12)
         # c_j of eq 6.1: the thesis model's 1, the human model's 0.4.
-        assert (num.transition_discomfort, human.transition_discomfort) == (C_DISCOMFORT, 0.4) == (1.0, 0.4)
+        assert (num.start_discomfort, human.start_discomfort) == (C_DISCOMFORT, 0.4) == (1.0, 0.4)
 
 
-def test_the_transitions_discomfort_weighs_the_joints_discomfort(skeleton):
-    """Numerics.transition_discomfort is c_j of eq 6.1: the stop's objective at one point
-    grows by c_j times the same discomfort (the effort and the rest unchanged), so that
-    (f(1) - f(0.4)) / (f(0.4) - f(0)) = 0.6 / 0.4."""
+def test_the_start_s_discomfort_weight_is_c_j_of_its_objective_and_the_stop_keeps_1(skeleton):
+    """Numerics.start_discomfort is c_j of eq 6.1 in the starts: the two-step start's objective
+    at one point grows by c_j times the same discomfort (the effort and the rest unchanged), so
+    that (f(1) - f(0.4)) / (f(0.4) - f(0)) = 0.6 / 0.4; the stop's is the thesis's whatever it is."""
     import casadi as ca
 
     from deliversim.tasks import seeds
 
-    s = DeliverySettings.for_model("human")
-    f = {}
-    for c in (0.0, 0.4, 1.0):
-        pb = transition_of(skeleton, replace(s, numerics=replace(s.numerics, transition_discomfort=c)), "stop_mid")
-        f[c] = ca.Function("f", [pb.nlp["x"], pb.nlp["p"]], [pb.nlp["f"]])
-    seed = seeds.library("transition_stop_mid_human")[0]
-    values = {c: float(fn(seed.x, seed.params)) for c, fn in f.items()}
-    d = values[0.4] - values[0.0]
-    assert d > 1e-3 * values[0.0]
-    assert (values[1.0] - values[0.4]) / d == pytest.approx(1.5, rel=1e-9)
+    s = DeliverySettings.for_model("human", start_steps=2)
+
+    def objective(kind, c):
+        pb = transition_of(skeleton, replace(s, numerics=replace(s.numerics, start_discomfort=c)), kind)
+        seed = seeds.library(f"transition_{kind}_human")[0]
+        return float(ca.Function("f", [pb.nlp["x"], pb.nlp["p"]], [pb.nlp["f"]])(seed.x, seed.params))
+
+    f = {c: objective("start_mid", c) for c in (0.0, 0.4, 1.0)}
+    d = f[0.4] - f[0.0]
+    assert d > 1e-3 * f[0.0]
+    assert (f[1.0] - f[0.4]) / d == pytest.approx(1.5, rel=1e-9)
+    assert objective("stop_mid", 0.4) == objective("stop_mid", 1.0)
 
 
 def test_the_mid_stance_transitions_roll_off_the_toes(skeleton):
@@ -287,7 +289,7 @@ def test_every_walking_phase_moves_at_normal_walking_s_speeds(item4_deliveries, 
 
 # Item 4's force shape, missed (issue 15): every stance was double-humped before the heel pad
 # (fifth session), which flattened the 160 N stance into the stop's push-off; the three-step start
-# (sixth) and the transitions' discomfort weight and first step (seventh) took the 1.4 m/s start's
+# (sixth) and the start's discomfort weight and first step (seventh) took the 1.4 m/s start's
 # last push-off to 1.37 weights and gave the 1.0 m/s start's first stance its loading peak.
 MISSED = {(160.0, 1.2): "issue 15: the 160 N stance from the step into the stop has no push-off peak"}
 

@@ -126,13 +126,12 @@ def test_no_joint_sits_at_its_limit_in_walking_and_the_spine_headline_is_the_lif
     assert max(spine[p] for p in walking) < max(spine["lift"], spine["unload"])
 
 
-@pytest.mark.parametrize("delivery", [pytest.param("human", marks=pytest.mark.xfail(
-    strict=True, reason="issue 15: the start's left toes at 0.936 of their strength (the toe tip's 10 cm lever "
-    "carries its push-off)")), "thesis", "thesis_mid_stance"], indirect=True)
+@pytest.mark.parametrize("delivery", ["human", "thesis", "thesis_mid_stance"], indirect=True)
 def test_every_walking_joint_keeps_a_tenth_of_its_strength_in_reserve(dense):
     """The margin of item 6 on the default delivery's dense output: every joint below 0.9 of
-    its strength in the walking phases (0.83 before the human model rolled its steps off the
-    toes over the double support; docs/findings/carrying.md, "The swing's clearance")."""
+    its strength in the walking phases (the human delivery's start's left toes at 0.85 since its
+    discomfort weight and first step, 0.936 before: docs/findings/carrying.md, "The start's
+    discomfort weight and its first step")."""
     from deliversim.ergonomics.summary import ergonomic_summary
 
     e = ergonomic_summary(dense)

@@ -49,7 +49,7 @@ NUMERICS_RANGES = {
     "heel_pad": (1e-4, 0.03),  # m
     "heel_pad_load": (0.0, 10.0),
     "transition_force_scale": (0.0, 1000.0),
-    "transition_discomfort": (0.0, 100.0),
+    "start_discomfort": (0.0, 100.0),
     "print_level": (0, 12),
     "mu_init": (1e-12, 1e3),
     "seeded_mumps_pivot_order": (0, 7),

@@ -145,10 +145,10 @@ HUMAN_SPINE_TORQUE_RATE = 100.0
 HUMAN_FOOT_FORCE_RATE = 2e-4
 HUMAN_POINT_FORCE_RATE = 1e-5
 HUMAN_TRANSITION_FORCE_SCALE = 10.0
-# c_j of the transitions (Numerics.transition_discomfort; the thesis model's 1): at 1 the
+# c_j of its starts (Numerics.start_discomfort; the thesis model's 1, the stops' too): at 1 the
 # 1.4 m/s start's last push-off peaked at 1.44 weights, at 0.4 1.37 (docs/findings/carrying.md,
-# "The transitions' discomfort weight").
-HUMAN_TRANSITION_DISCOMFORT = 0.4
+# "The start's discomfort weight and its first step").
+HUMAN_START_DISCOMFORT = 0.4
 # Its swing clearance (Numerics.swing_clearance, landing_clearance): people's toes pass
 # 1.3-1.9 cm above the floor at mid-swing (Winter 1992, Phys Ther 72:45, 1.29 +- 0.45 cm;
 # Moosabhoy & Gard 2006, Gait Posture 24:493, 1.9 +- 0.5 cm) and the heel comes down to
@@ -181,11 +181,11 @@ def human_numerics() -> Numerics:
     """The human model's walking numerics: carry_numerics() with the objective's terms of
     tasks.walking_model (the feet's force rate 2e-4, the points' 1e-5, the torque rate 2e-4 and
     the spine's 100 times it, passive moments, the tendon, joint accelerations, people's swing
-    clearance, a compliant heel pad; the transitions' discomfort weight 0.4)."""
+    clearance, a compliant heel pad; the start's discomfort weight 0.4)."""
     return replace(carry_numerics(), force_rate=HUMAN_POINT_FORCE_RATE, foot_force_rate=HUMAN_FOOT_FORCE_RATE,
                    torque_rate=HUMAN_RATES, spine_torque_rate=HUMAN_SPINE_TORQUE_RATE,
                    transition_force_scale=HUMAN_TRANSITION_FORCE_SCALE,
-                   transition_discomfort=HUMAN_TRANSITION_DISCOMFORT,
+                   start_discomfort=HUMAN_START_DISCOMFORT,
                    swing_clearance=HUMAN_SWING_CLEARANCE, landing_clearance=HUMAN_LANDING_CLEARANCE,
                    heel_pad=HUMAN_HEEL_PAD, heel_pad_load=HUMAN_HEEL_PAD_LOAD, passive_moments=True,
                    joint_acceleration=HUMAN_JOINT_ACCELERATION, ankle_tendon=HUMAN_ANKLE_TENDON,

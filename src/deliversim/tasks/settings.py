@@ -136,11 +136,11 @@ class Numerics:
     # take (tasks.transition.transition_numerics; docs/findings/carrying.md, "The human
     # model in the delivery"). 1: the thesis model's, the same rates.
     transition_force_scale: float = 1.0
-    # c_j of eq 6.1 in the transitions (the weight of their joint discomfort; the thesis gives
-    # no value): 1, the thesis model's (tasks.transition.C_DISCOMFORT). The human model's 0.4
-    # lets the start's last stance push off within 1.4 weights at 1.4 m/s (docs/findings/
-    # carrying.md, "The transitions' discomfort weight").
-    transition_discomfort: float = 1.0
+    # c_j of eq 6.1 in the starts (the weight of their joint discomfort; the thesis gives no
+    # value; the stops keep 1): 1, the thesis model's (tasks.transition.C_DISCOMFORT). The human
+    # model's 0.4 lets the three-step start's last stance push off within 1.4 weights at 1.4 m/s
+    # (docs/findings/carrying.md, "The start's discomfort weight and its first step").
+    start_discomfort: float = 1.0
 
 
 @dataclass(frozen=True)

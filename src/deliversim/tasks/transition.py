@@ -61,8 +61,8 @@ from deliversim.tasks.problem import CompiledPhase, PhaseProblem
 from deliversim.tasks.settings import Numerics
 
 C_EFFORT = 1.0  # c_e of eq 6.1 (the thesis gives no value)
-# c_j of eq 6.1, Numerics.transition_discomfort's default, the thesis model's (0.1 flings the
-# legs and the arm: docs/findings/transitions.md; the human model's 0.4).
+# c_j of eq 6.1, the stops' and Numerics.start_discomfort's default, the thesis model's (0.1
+# flings the legs and the arm: docs/findings/transitions.md; the human model's start 0.4).
 C_DISCOMFORT = 1.0
 START_SAMPLES = 81  # four per knot interval of the start's 20, as in the carrying step
 DURATION_BOUNDS = (0.4, 2.5)  # s, the transition's duration is free within these
@@ -77,7 +77,7 @@ START_RIGHT = (0.6, 0.7)  # right rises on its ball, lifts
 FIRST_STEP_BOUNDS = (0.6, 1.0)
 # The three-step start's ('start_mid3', the human model's): people's first steps are about as long
 # as their steady ones, the speed growing with the cadence (docs/findings/carrying.md, "The
-# transitions' discomfort weight and the first step"); at 0.6 the 1.0 m/s start's first stance
+# start's discomfort weight and its first step"); at 0.6 the 1.0 m/s start's first stance
 # landed too slowly for a loading peak.
 START_MID3_FIRST_STEP_BOUNDS = (0.7, 1.0)
 # m, the hand's highest height above the pelvis point in a transition: the carrying step's
@@ -301,7 +301,8 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
     pb.constrain("box_ceiling", rel - pb.param("box_ceiling"), -np.inf, 0.0)
     q_hat = 0.5 * (pb.q[0, :] + pb.q[-1, :]).T
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
-    pb.add_objective(numerics.transition_discomfort * discomfort(pb, q_hat, ACTUATED_DOFS))
+    c_j = numerics.start_discomfort if kind.startswith("start") else C_DISCOMFORT  # the stops the thesis's
+    pb.add_objective(c_j * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
 
 

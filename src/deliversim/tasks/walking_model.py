@@ -16,8 +16,8 @@ given as well wins over it (CarrySettings.for_model, DeliverySettings.for_model,
   people's swing clearance, and in the step a torque rate of 2e-4 (the spine's 100 times
   the others') and a force rate on each foot's resultant (2e-4; Rebula & Kuo 2015's leg
   force), the contact points' own at 1e-5 (the transitions ten times these:
-  transition.transition_numerics), the transitions' joint discomfort weighed at 0.4 (the
-  thesis model's 1: Numerics.transition_discomfort); the delivery starts in three steps (people reach their
+  transition.transition_numerics), the start's joint discomfort weighed at 0.4 (the
+  thesis model's 1, the stop's too: Numerics.start_discomfort); the delivery starts in three steps (people reach their
   steady speed within one to three: DeliverySettings.start_steps). Its values:
   carry.HUMAN_FOOT, carry.human_numerics.
 """
