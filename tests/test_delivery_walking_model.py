@@ -102,7 +102,7 @@ def test_the_transitions_take_the_walking_numerics_on_their_own_grid():
         assert human.torque_rate == base.torque_rate
         assert (human.force_rate, human.foot_force_rate) == pytest.approx((1e-4, 2e-3), rel=1e-12)
         # c_j of eq 6.1: the thesis model's 1, the human model's 0.4.
-        assert (num.start_discomfort, human.start_discomfort) == (C_DISCOMFORT, 0.4) == (1.0, 0.4)
+        assert C_DISCOMFORT == 1.0 and (num.start_discomfort, human.start_discomfort) == (1.0, 0.4)
 
 
 def test_the_start_s_discomfort_weight_is_c_j_of_its_objective_and_the_stop_keeps_1(skeleton):

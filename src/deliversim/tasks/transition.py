@@ -301,7 +301,7 @@ def _transition_problem(skel: Skeleton, numerics: Numerics, kind: str, toe_roll:
     pb.constrain("box_ceiling", rel - pb.param("box_ceiling"), -np.inf, 0.0)
     q_hat = 0.5 * (pb.q[0, :] + pb.q[-1, :]).T
     # The builder's objective is the effort (times C_EFFORT = 1) plus the force regularisation.
-    c_j = numerics.start_discomfort if kind.startswith("start") else C_DISCOMFORT  # the stops the thesis's
+    c_j = numerics.start_discomfort if kind.startswith("start") else C_DISCOMFORT  # a stop keeps the thesis's
     pb.add_objective(c_j * discomfort(pb, q_hat, ACTUATED_DOFS))
     return pb.build()
 
